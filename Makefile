@@ -1,0 +1,38 @@
+# The two commands: `make repro` (the whole study) and `make test`.
+# Both create .venv when missing, install environment.txt and the package, and register
+# the venv's Jupyter kernel ("dpmpbkit") that the pipeline's notebooks run in.
+SHELL := /bin/bash
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.dpmpbkit-installed
+export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
+export MPLBACKEND := Agg
+
+.PHONY: setup repro test bench clean-venv
+
+$(STAMP): environment.txt pyproject.toml
+	@test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r environment.txt
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(PY) -m ipykernel install --sys-prefix --name dpmpbkit --display-name "Python (dpmpbkit)" >/dev/null
+	@touch $(STAMP)
+
+setup: $(STAMP)
+
+repro: setup
+	dvc repro
+	@echo
+	@echo "Figures:            figures/"
+	@ls figures/*.png
+	@echo "Metrics:            metrics/ (dvc metrics show)"
+	@ls metrics/*.json
+	@echo "Executed notebooks: outputs/notebooks/"
+
+test: setup
+	pytest
+
+bench: setup
+	$(PY) -m dpmpbkit.bench
+
+clean-venv:
+	rm -rf $(VENV)

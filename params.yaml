@@ -1,0 +1,118 @@
+# dpmpbkit: every constant of the study. Units follow the paper: *_deg in degrees,
+# *_rad in radians, *_s seconds, *_n newtons, *_m metres. Paper symbols in comments.
+# Loaded and validated by dpmpbkit.config.load_params: an unknown or missing key, a
+# wrong type or an impossible value stops with a message naming the key.
+
+seed: 0                               # one seed for the whole pipeline
+
+robot:                                # the simulated humanoid (SPEC section 2)
+  timestep_s: 0.002                   # physics step
+  control_period_s: 0.2               # 5 Hz, the paper's execution period of h
+  muscle_stiffness_n_per_m: 300000.0  # stiffness of each muscle's length servo
+  muscle_damping_ns_per_m: 6000.0
+  muscle_max_tension_n: 1500.0        # pull-only: tension in [0, this]
+  muscle_moment_arm_m: 0.07           # radius of the six muscles around each ankle
+  target_tension_n: 100.0             # constant target muscle tension (paper: 100 N)
+  command_ramp_s: 0.1                 # the muscle-length servo ramps to a new theta_ref over this time
+  servo_stiffness_nm_per_rad: 3000.0  # spine and elbow position servos
+  servo_damping_nms_per_rad: 100.0
+  settle_s: 2.0                       # standing still after every reset
+  fall_tilt_deg: 30.0                 # torso tilt that counts as a fall
+  fall_height_m: 0.6                  # pelvis height below which the robot has fallen
+  noise:                              # seeded Gaussian sensor noise, standard deviations
+    zmp_m: 0.0005
+    tension_n: 0.5
+    length_m: 1.0e-5
+
+shoes:                                # sole contact models (MuJoCo solref, solimp, friction)
+  Hard-Bare:
+    solref: [0.004, 1.0]
+    solimp: [0.95, 0.99, 0.001, 0.5, 2.0]
+    friction: 1.0
+    meaning: the robot's bare hard rubber sole
+  Hard-White:
+    solref: [0.005, 1.0]
+    solimp: [0.93, 0.99, 0.002, 0.5, 2.0]
+    friction: 0.8
+    meaning: a hard-soled sneaker, a little smoother than the bare sole
+  Soft-Pink:
+    solref: [0.02, 1.0]
+    solimp: [0.5, 0.95, 0.01, 0.5, 2.0]
+    friction: 1.0
+    meaning: a soft foam sole that sinks a few millimetres
+  Soft-Navy:
+    solref: [0.025, 0.9]
+    solimp: [0.45, 0.95, 0.012, 0.5, 2.0]
+    friction: 0.9
+    meaning: a slightly softer, bouncier foam sole
+
+collect:                              # E1, paper section II-B. See README: theta constants scaled by 0.025
+  methods: [random, gradual, proposed]
+  steps_per_state: 300                # 300 time steps per body state
+  n_cnt: 50                           # N_cnt (paper 50)
+  c_diff_rad: 0.00005                 # C_diff (paper 0.002)
+  c_init_diff_rad: 0.0025             # C^init_diff (paper 0.1)
+  theta_min_rad: -0.025               # theta_min (paper -1.0)
+  theta_max_rad: 0.025                # theta_max (paper 1.0)
+  random_step_rad: 0.025              # Random(-1.0, 1.0) of Random Collection (paper 1.0)
+  spine_pitch_deg: [-5.0, 0.0, 5.0]   # theta_s-p
+  ankle_offset_deg: [-5.0, 0.0, 5.0]  # theta^offset_a-p
+  shoe: Hard-Bare
+
+model:                                # DPMPB, paper section II-A
+  n_pb: 2                             # N_p, dimension of the parametric bias p
+  encoder_units: [200, 100, 30]       # FC layers after the input layer (N_s + N_u + N_p)
+  lstm_units: 30
+  lstm_layers: 2
+  decoder_units: [30, 100, 200]       # FC layers before the output layer (N_s)
+
+train:                                # ours to choose (the paper does not say)
+  epochs: 300
+  learning_rate: 0.001                # Adam
+  batch_size: 32
+  sequence_length: 20
+  holdout_fraction: 0.2               # last part of every body state's data, for evaluation
+  rollout_steps_eval: 6
+
+online:                               # E4, paper section II-D
+  n_thre: 50                          # N^online_thre
+  n_max: 50                           # N^online_max
+  n_batch: 50                         # N^online_batch = N_max
+  n_epoch: 1                          # N^online_epoch
+  learning_rate: 0.01                 # MomentumSGD (not in the paper)
+  momentum: 0.9                       # (not in the paper)
+  online_steps: 45
+  test_states_deg: [[-5.0, 0.5], [5.0, -0.5]]   # (theta_s-p, theta^offset_a-p)
+
+control:                              # paper section II-E
+  n_step: 6                           # N_step
+  n_epoch: 3                          # N^control_epoch
+  n_batch: 10                         # N^control_batch
+  gamma_max: 0.1                      # gamma_max
+  c_f: 0.0                            # C_f
+  c_l: 30.0                           # C_l
+  c_u: 3.0                            # C_u
+
+push:                                 # E5-E7
+  force_n: 30.0
+  duration_s: 0.2
+  trials: 5
+  steps: 30                           # 6 s at 5 Hz
+  body_state_deg: [0.0, 0.0]          # (theta_s-p, theta^offset_a-p)
+  pd1: [0.1, 0.1]                     # (K_P, K_D)
+  pd2: [0.03, 0.1]
+  wrong_pb_states_deg: [[-5.0, -0.5], [5.0, 0.5]]
+  cost_variants: [[0.0, 3.0], [1.0, 3.0], [0.0, 10.0]]   # (C_f, C_u) with C_l = 30
+
+shoe_experiment:                      # E8, the real-robot experiment emulated
+  train_shoes: [Hard-Bare, Soft-Pink, Soft-Navy]
+  postures:                           # name: [theta_s-p deg, theta_e-p deg]
+    M: [-5.0, 0.0]
+    Z: [0.0, 0.0]
+    P: [5.0, 0.0]
+    U: [0.0, -60.0]
+  online_start: Hard-Bare/U
+  online_tests: [Soft-Pink/U, Soft-Navy/Z, Hard-White/Z]
+  pushes:                             # [state, force N, C_f, C_l, C_u]
+    - [Hard-Bare/Z, 15.0, 0.0, 30.0, 3.0]
+    - [Soft-Pink/Z, 10.0, 0.0, 3.0, 1.0]

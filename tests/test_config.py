@@ -1,0 +1,79 @@
+import copy
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from dpmpbkit.config import ConfigError, load_params, params_from_dict
+
+
+def edited(params_dict, path, value=None, delete=False):
+    data = copy.deepcopy(params_dict)
+    node = data
+    keys = path.split(".")
+    for k in keys[:-1]:
+        node = node[k]
+    if delete:
+        del node[keys[-1]]
+    else:
+        node[keys[-1]] = value
+    return data
+
+
+def test_params_yaml_is_valid_and_typed(params):
+    assert params.collect.steps_per_state == 300
+    assert isinstance(params.robot.timestep_s, float)
+    assert params.collect.spine_pitch_deg == (-5.0, 0.0, 5.0)
+    assert params.shoes["Soft-Pink"].solref == (0.02, 1.0)
+    assert params.control.n_step == 6 and params.online.n_thre == 50
+
+
+@pytest.mark.parametrize(
+    "path, value, message",
+    [
+        ("collect.stepz_per_state", 300, "collect.stepz_per_state: unknown key"),
+        ("robot.noise.zmp_cm", 0.1, "robot.noise.zmp_cm: unknown key"),
+        ("collect.steps_per_state", "300", "collect.steps_per_state: expected an integer"),
+        ("collect.steps_per_state", 300.5, "collect.steps_per_state: expected an integer"),
+        ("robot.timestep_s", True, "robot.timestep_s: expected a number"),
+        ("collect.steps_per_state", -3, "collect.steps_per_state: must be >= 2"),
+        ("collect.theta_min_rad", 0.5, "collect.theta_min_rad: must be < theta_max_rad"),
+        ("robot.timestep_s", 0.01, "robot.timestep_s: must be in (0, 0.002]"),
+        ("robot.noise.zmp_m", -1.0, "robot.noise.zmp_m: noise must be >= 0"),
+        ("shoes.Soft-Pink.solref", [0.02], "shoes.Soft-Pink.solref: expected a list of 2 values"),
+        ("shoes.Soft-Pink.friction", -1.0, "shoes.Soft-Pink.friction: must be > 0"),
+        ("collect.methods", ["random", "brownian"], "collect.methods: unknown method 'brownian'"),
+        ("collect.shoe", "Clogs", "collect.shoe: 'Clogs' is not in shoes"),
+        ("online.momentum", 1.5, "online.momentum: must be in [0, 1)"),
+        ("shoe_experiment.online_tests", ["Soft-Pink/X"], "shoe_experiment.online_tests"),
+    ],
+)
+def test_bad_value_is_an_error_naming_the_key(params_dict, path, value, message):
+    with pytest.raises(ConfigError) as info:
+        params_from_dict(edited(params_dict, path, value))
+    assert message in str(info.value)
+
+
+def test_missing_key_is_an_error_naming_the_key(params_dict):
+    with pytest.raises(ConfigError, match=r"control\.c_u: missing key"):
+        params_from_dict(edited(params_dict, "control.c_u", delete=True))
+
+
+def test_missing_file_is_a_clear_error(tmp_path):
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        load_params(tmp_path / "nope.yaml")
+
+
+def test_bad_params_stop_the_cli_before_anything_is_written(params_dict, tmp_path):
+    bad = tmp_path / "params.yaml"
+    bad.write_text(yaml.safe_dump(edited(params_dict, "collect.n_cnt", 0)))
+    out = tmp_path / "data" / "proposed.npz"
+    result = subprocess.run(
+        [sys.executable, "-m", "dpmpbkit", "collect", "proposed", "--params", str(bad), "--out", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2
+    assert "collect.n_cnt: must be > 0" in result.stderr
+    assert not out.exists() and not out.parent.exists()
