@@ -70,7 +70,8 @@ train:                                # ours to choose (the paper does not say)
   epochs: 300
   learning_rate: 0.001                # Adam
   batch_size: 32
-  sequence_length: 20
+  sequence_length: 20                 # transitions per training window
+  window_stride: 5                    # steps between the starts of training windows
   holdout_fraction: 0.2               # last part of every body state's data, for evaluation
   rollout_steps_eval: 6
 

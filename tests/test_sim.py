@@ -116,7 +116,6 @@ def test_push_acts_for_exactly_round_duration_over_dt_steps_on_the_chest_only(pa
     expected = round(params.push.duration_s / dt)
     assert robot.schedule_push(30.0, params.push.duration_s, delay_s=0.05) == expected
     chest = robot.model.body("chest").id
-    pushed = 0
     for _ in range(400):
         robot.advance(1)
         rows = np.flatnonzero(np.abs(robot.data.xfrc_applied).sum(axis=1))
@@ -125,8 +124,7 @@ def test_push_acts_for_exactly_round_duration_over_dt_steps_on_the_chest_only(pa
             assert rows.tolist() == [chest]
             assert robot.data.xfrc_applied[chest, :3] == pytest.approx([30.0, 0.0, 0.0])
             assert not robot.data.xfrc_applied[chest, 3:].any()
-    pushed = robot.push_steps_applied
-    assert pushed == expected == 100
+    assert robot.push_steps_applied == expected == 100
     assert not robot.data.xfrc_applied.any()
 
 

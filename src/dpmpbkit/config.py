@@ -175,6 +175,7 @@ class TrainParams:
     learning_rate: float = 1.0e-3
     batch_size: int = 32
     sequence_length: int = 20
+    window_stride: int = 5
     holdout_fraction: float = 0.2
     rollout_steps_eval: int = 6
 
@@ -183,6 +184,7 @@ class TrainParams:
         _check(self.learning_rate > 0, "learning_rate", "must be > 0")
         _check(self.batch_size >= 1, "batch_size", "must be >= 1")
         _check(self.sequence_length >= 2, "sequence_length", "must be >= 2")
+        _check(self.window_stride >= 1, "window_stride", "must be >= 1")
         _check(0 < self.holdout_fraction < 1, "holdout_fraction", "must be in (0, 1)")
         _check(self.rollout_steps_eval >= 1, "rollout_steps_eval", "must be >= 1")
 
