@@ -35,7 +35,8 @@ def synthetic(steps=200, seed=0, gains=GAINS):
 def trained():
     torch.set_num_threads(1)
     data = synthetic()
-    tp = TrainParams(epochs=40, learning_rate=3e-3, batch_size=16, sequence_length=10, holdout_fraction=0.2)
+    tp = TrainParams(epochs=40, learning_rate=3e-3, batch_size=16, sequence_length=10, window_stride=1,
+                     holdout_fraction=0.2)
     return data, tp, train_dpmpb(data, SMALL, tp, seed=0, progress=False)
 
 
