@@ -3,6 +3,19 @@
 # Each stage lists exactly the params it reads.
 vars:
   - nb: mkdir -p outputs/notebooks && papermill --kernel dpmpbkit --log-level WARNING --cwd .
+  # Training runs (E2): the data each one uses. proposed_nopb keeps every p at 0.
+  - train_runs:
+      random: {data: random}
+      gradual: {data: gradual}
+      proposed: {data: proposed}
+      proposed_nopb: {data: proposed}
+
+# `dvc plots show` draws the training curves: train and held-out MSE per epoch, every run.
+plots:
+  - metrics/curves:
+      x: epoch
+      y: [train_mse, holdout_mse]
+      y_label: MSE (normalised units)
 
 stages:
   collect:
@@ -51,4 +64,109 @@ stages:
           cache: false
     metrics:
       - metrics/collect.json:
+          cache: false
+
+  train:
+    foreach: ${train_runs}
+    do:
+      cmd: >-
+        ${nb} notebooks/02_train.ipynb outputs/notebooks/02_train_${key}.ipynb
+        -p run ${key} -p data_path data/collect/${item.data}.npz
+        -p model_path data/models/${key}.pt -p curve_path metrics/curves/train_${key}.csv
+      deps:
+        - notebooks/02_train.ipynb
+        - src/dpmpbkit/model.py
+        - src/dpmpbkit/training.py
+        - data/collect/${item.data}.npz
+      params:
+        - seed
+        - model
+        - train
+      outs:
+        - data/models/${key}.pt
+        - outputs/notebooks/02_train_${key}.ipynb
+      plots:
+        - metrics/curves/train_${key}.csv:
+            cache: false
+
+  pb_map:
+    cmd: ${nb} notebooks/03_pb_map.ipynb outputs/notebooks/03_pb_map.ipynb
+    deps:
+      - notebooks/03_pb_map.ipynb
+      - src/dpmpbkit/pb_space.py
+      - src/dpmpbkit/plotting.py
+      - data/models
+    params:
+      - seed
+      - collect.methods
+      - train.rollout_steps_eval
+    outs:
+      - outputs/notebooks/03_pb_map.ipynb
+      - figures/sim_pb_map.png:
+          cache: false
+    metrics:
+      - metrics/train.json:
+          cache: false
+      - metrics/pb.json:
+          cache: false
+
+  online:
+    cmd: ${nb} notebooks/04_online.ipynb outputs/notebooks/04_online.ipynb
+    deps:
+      - notebooks/04_online.ipynb
+      - src/dpmpbkit/online.py
+      - src/dpmpbkit/pb_space.py
+      - src/dpmpbkit/sim.py
+      - src/dpmpbkit/robot_model.py
+      - src/dpmpbkit/policies.py
+      - src/dpmpbkit/plotting.py
+      - data/models
+    params:
+      - seed
+      - robot
+      - shoes.${collect.shoe}
+      - collect
+      - online
+    outs:
+      - outputs/notebooks/04_online.ipynb
+      - data/online/pb_trajectories.npz
+      - figures/sim_pb.png:
+          cache: false
+    metrics:
+      - metrics/online.json:
+          cache: false
+
+  push:
+    cmd: ${nb} notebooks/05_push.ipynb outputs/notebooks/05_push.ipynb
+    deps:
+      - notebooks/05_push.ipynb
+      - src/dpmpbkit/controller.py
+      - src/dpmpbkit/push.py
+      - src/dpmpbkit/online.py
+      - src/dpmpbkit/metrics.py
+      - src/dpmpbkit/sim.py
+      - src/dpmpbkit/robot_model.py
+      - src/dpmpbkit/plotting.py
+      - data/models
+    params:
+      - seed
+      - robot
+      - shoes.${collect.shoe}
+      - collect
+      - online
+      - control
+      - push
+    outs:
+      - outputs/notebooks/05_push.ipynb
+      - data/push
+      - figures/sim_control1.png:
+          cache: false
+      - figures/sim_control2.png:
+          cache: false
+      - figures/sim_control3.png:
+          cache: false
+    metrics:
+      - metrics/control.json:
+          cache: false
+      - metrics/control_setup.json:
           cache: false

@@ -68,11 +68,14 @@ model:                                # DPMPB, paper section II-A
 
 train:                                # ours to choose (the paper does not say)
   epochs: 300
-  learning_rate: 0.001                # Adam
+  learning_rate: 0.001                # Adam (AdamW when weight_decay > 0) for the weights W
+  pb_learning_rate: 0.03              # for the parametric biases p_k (chosen by held-out error, README)
+  weight_decay: 0.0                   # decoupled weight decay on W (not on p)
   batch_size: 32
   sequence_length: 20                 # transitions per training window
   window_stride: 5                    # steps between the starts of training windows
-  holdout_fraction: 0.2               # last part of every body state's data, for evaluation
+  holdout_fraction: 0.2               # part of every body state's data held out for evaluation:
+  holdout_block: 30                   # blocks of this many steps, every 5th block (1 / fraction) held out
   rollout_steps_eval: 6
 
 online:                               # E4, paper section II-D
@@ -80,7 +83,7 @@ online:                               # E4, paper section II-D
   n_max: 50                           # N^online_max
   n_batch: 50                         # N^online_batch = N_max
   n_epoch: 1                          # N^online_epoch
-  learning_rate: 0.01                 # MomentumSGD (not in the paper)
+  learning_rate: 0.1                  # MomentumSGD (not in the paper; chosen on trained states, README)
   momentum: 0.9                       # (not in the paper)
   online_steps: 45
   test_states_deg: [[-5.0, 0.5], [5.0, -0.5]]   # (theta_s-p, theta^offset_a-p)
@@ -97,13 +100,19 @@ control:                              # paper section II-E
 push:                                 # E5-E7
   force_n: 30.0
   duration_s: 0.2
+  link: chest                         # the body pushed, forward (+x), at its centre of mass
   trials: 5
   steps: 30                           # 6 s at 5 Hz
   body_state_deg: [0.0, 0.0]          # (theta_s-p, theta^offset_a-p)
-  pd1: [0.1, 0.1]                     # (K_P, K_D)
-  pd2: [0.03, 0.1]
+  pd1: [0.0025, 0.0025]               # (K_P rad/m, K_D rad/(m/s)): paper (0.1, 0.1) x 0.025, the theta scale of collect
+  pd2: [0.00075, 0.0025]              # paper (0.03, 0.1) x 0.025
   wrong_pb_states_deg: [[-5.0, -0.5], [5.0, 0.5]]
   cost_variants: [[0.0, 3.0], [1.0, 3.0], [0.0, 10.0]]   # (C_f, C_u) with C_l = 30
+  standing_steps: 5                   # steps standing at theta_ref = 0 before each push (z_ref, offset)
+  max_push_delay_s: 0.2               # push phase: seeded uniform in [0, this) within the first step
+  pd_tuning_kp: [-0.3, -0.1, -0.03, -0.01, -0.003, 0.0, 0.003, 0.01, 0.03]   # tuned PD: grid searched, rad/m
+  pd_tuning_kd: [-0.01, -0.003, -0.001, 0.0, 0.001, 0.003, 0.01]  # rad/(m/s)
+  pd_tuning_trials: 3                 # tuning trials per gain pair, seeded apart from evaluation
 
 shoe_experiment:                      # E8, the real-robot experiment emulated
   train_shoes: [Hard-Bare, Soft-Pink, Soft-Navy]

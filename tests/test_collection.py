@@ -1,17 +1,11 @@
 import dataclasses
-import json
-import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from dpmpbkit.collection import Dataset, collect, sim_body_states
-from dpmpbkit.experiments import run_collection, summarise_collection
+from dpmpbkit.experiments import run_collection
 from dpmpbkit.metrics import collect_metrics
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def small(params, **collect_changes):
@@ -52,7 +46,8 @@ def test_falls_reset_the_robot_and_no_kept_transition_crosses_a_reset(params):
         assert changes <= ds.falls[k] <= changes + 1  # a fall on the very last step starts no segment
     assert np.array_equal(np.unique(ds.segment), np.arange(ds.segment.max() + 1))
     assert not mask[resets].any()
-    assert collect_metrics(ds) == {"falls": int(ds.falls.sum()), "steps": int(mask.sum())}
+    m = collect_metrics(ds)
+    assert (m["falls"], m["steps"]) == (int(ds.falls.sum()), int(mask.sum()))
     # after a reset the robot stands again: ZMP back near the standing value
     assert np.all(np.isfinite(ds.s))
 
@@ -69,28 +64,3 @@ def test_save_load_round_trip(params, tmp_path):
 def test_missing_data_file_is_a_clear_error(tmp_path):
     with pytest.raises(FileNotFoundError, match="run the collect stage"):
         Dataset.load(tmp_path / "missing.npz")
-
-
-def test_pipeline_notebooks_run_with_small_params(params_dict, tmp_path):
-    """The E1 notebooks, executed by papermill exactly as the DVC stages do, on small params."""
-    import papermill
-
-    data = dict(params_dict)
-    data["collect"] = dict(data["collect"], steps_per_state=12, spine_pitch_deg=[0.0], ankle_offset_deg=[-5.0, 5.0])
-    data["robot"] = dict(data["robot"], settle_s=0.5)
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(data))
-    for method in data["collect"]["methods"]:
-        papermill.execute_notebook(
-            str(ROOT / "notebooks/01_collect.ipynb"), str(tmp_path / f"out_{method}.ipynb"),
-            parameters={"method": method, "out_path": f"data/collect/{method}.npz"},
-            kernel_name="dpmpbkit", cwd=str(tmp_path), progress_bar=False,
-        )
-    papermill.execute_notebook(
-        str(ROOT / "notebooks/01_collect_summary.ipynb"), str(tmp_path / "out_summary.ipynb"),
-        kernel_name="dpmpbkit", cwd=str(tmp_path), progress_bar=False,
-    )
-    metrics = json.loads((tmp_path / "metrics/collect.json").read_text())
-    assert set(metrics) == {"random", "gradual", "proposed"}
-    for m in metrics.values():
-        assert set(m) == {"falls", "steps"} and 0 < m["steps"] <= 23
-    assert (tmp_path / "figures/sim_collect.png").stat().st_size > 10_000

@@ -35,8 +35,8 @@ def synthetic(steps=200, seed=0, gains=GAINS):
 def trained():
     torch.set_num_threads(1)
     data = synthetic()
-    tp = TrainParams(epochs=40, learning_rate=3e-3, batch_size=16, sequence_length=10, window_stride=1,
-                     holdout_fraction=0.2)
+    tp = TrainParams(epochs=40, learning_rate=3e-3, pb_learning_rate=3e-3, batch_size=16, sequence_length=10, window_stride=1,
+                     holdout_fraction=0.2, holdout_block=20)
     return data, tp, train_dpmpb(data, SMALL, tp, seed=0, progress=False)
 
 
@@ -51,8 +51,9 @@ def test_training_orders_the_pb_by_the_hidden_gain(trained):
 
 def test_pb_helps_prediction(trained):
     data, tp, result = trained
-    with_pb = evaluate(result.model, result.pb, data, tp.holdout_fraction, horizon=6)
-    zero_pb = evaluate(result.model, np.zeros_like(result.pb), data, tp.holdout_fraction, horizon=6)
+    held = data.split(tp.holdout_fraction, tp.holdout_block)
+    with_pb = evaluate(result.model, result.pb, data, held, horizon=6)
+    zero_pb = evaluate(result.model, np.zeros_like(result.pb), data, held, horizon=6)
     assert with_pb["mse_1step"] < 0.5 * zero_pb["mse_1step"]
     assert with_pb["mse_1step"] < 0.05
 

@@ -1,16 +1,26 @@
-"""Benchmarks that print figures: ``python -m dpmpbkit.bench [sim]``.
+"""Benchmarks that print figures: ``python -m dpmpbkit.bench [sim] [control] [online] [train]``.
 
 ``sim``: the simulator's real-time factor on one core (standing, and stepping with
 changing commands as in collection) and the wall time of one method's collection of the
 9 simulated body states.
+``control``: one control step of the balance controller (paper settings) on recorded
+states, fast and paper-style reference in the same process, and one online PB update;
+writes ``metrics/bench.json``.
+``train``: wall time of training one DPMPB at the default params.
+Everything runs on one thread.
 """
 
 from __future__ import annotations
 
-import sys
-import time
+import os
 
-import numpy as np
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import sys  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 
 def bench_sim(params) -> dict:
@@ -42,6 +52,92 @@ def bench_sim(params) -> dict:
     }
 
 
+def _model_and_states(params):
+    """The trained Proposed model and its recorded states if the pipeline has run, else an
+    untrained model at the paper's sizes and states from a short collection."""
+    from pathlib import Path
+
+    import torch
+
+    from .collection import Dataset, collect, sim_body_states
+    from .model import DPMPB, load_model
+
+    model_path, data_path = Path("data/models/proposed.pt"), Path("data/collect/proposed.npz")
+    if data_path.exists():
+        data = Dataset.load(data_path)
+    else:
+        data = collect("proposed", sim_body_states(params)[:1], params, 2, progress=False)
+    if model_path.exists():
+        model, extra = load_model(model_path)
+        pb, source = np.asarray(extra["pb"])[len(extra["pb"]) // 2], str(model_path)
+    else:
+        torch.manual_seed(0)
+        model = DPMPB(data.s.shape[1], 1, params.model)
+        model.set_normalisation(torch.as_tensor(data.s, dtype=torch.float32), torch.as_tensor(data.u, dtype=torch.float32))
+        model.eval()
+        pb, source = np.zeros(params.model.n_pb), "untrained, paper sizes"
+    return model, pb, data, source
+
+
+def bench_control(params, steps: int = 200, reference_steps: int = 20) -> dict:
+    import torch
+
+    from .controller import GradientBalanceController, ReferenceGradientController
+    from .experiments import state_layout
+    from .online import OnlinePBAdapter
+
+    torch.set_num_threads(1)
+    model, pb, data, source = _model_and_states(params)
+    s = data.s[len(data.s) // 3:]
+    t0 = time.perf_counter()
+    fast = GradientBalanceController(model, pb, params.control, state_layout())
+    fast.reset(s[0, :2])
+    fast.act(s[0])
+    warmup = time.perf_counter() - t0
+
+    def timed(ctrl, n):
+        ctrl.reset(s[0, :2])
+        ctrl.act(s[0])
+        times = []
+        for i in range(1, n + 1):
+            t = time.perf_counter()
+            ctrl.act(s[i % len(s)])
+            times.append(time.perf_counter() - t)
+        return np.array(times) * 1e3
+
+    fast_ms = timed(fast, steps)
+    ref_ms = timed(ReferenceGradientController(model, pb, params.control, state_layout()), reference_steps)
+    adapter = OnlinePBAdapter(model, np.zeros(params.model.n_pb), params.online)
+    online_ms = []
+    for i in range(params.online.n_thre + 60):
+        t = time.perf_counter()
+        updated = adapter.observe(s[i % len(s)], data.u[i % len(s), 0])
+        if updated:
+            online_ms.append((time.perf_counter() - t) * 1e3)
+    return {
+        "model": source,
+        "control_ms_median": float(np.median(fast_ms)),
+        "control_ms_p90": float(np.percentile(fast_ms, 90)),
+        "control_warmup_s": warmup,
+        "reference_ms_median": float(np.median(ref_ms)),
+        "speedup": float(np.median(ref_ms) / np.median(fast_ms)),
+        "online_update_ms_median": float(np.median(online_ms)),
+    }
+
+
+def bench_train(params) -> dict:
+    from pathlib import Path
+
+    from .experiments import run_training
+
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        result = run_training(params, "proposed", "data/collect/proposed.npz", Path(tmp) / "m.pt",
+                              Path(tmp) / "c.csv", progress=False)
+    return {"train_s": result["train_seconds"], "epochs": params.train.epochs}
+
+
 def main(parts: list[str] | None = None) -> int:
     from .config import load_params
 
@@ -56,8 +152,26 @@ def main(parts: list[str] | None = None) -> int:
             print(f"  collection, proposed    {r['collect_proposed_s']:8.1f} s wall for "
                   f"{r['collect_robot_time_s']:.0f} s of robot time (+ settling after resets), "
                   f"{r['collect_falls']} falls")
+        elif part == "control":
+            from .io import write_json
+
+            r = bench_control(params)
+            c = params.control
+            print(f"balance control step, one thread (N_step={c.n_step}, N_batch={c.n_batch}, "
+                  f"N_epoch={c.n_epoch}; model: {r['model']})")
+            print(f"  fast controller         {r['control_ms_median']:8.2f} ms median, "
+                  f"{r['control_ms_p90']:.2f} ms p90 ({1e3 / r['control_ms_median']:.0f} Hz)")
+            print(f"  first call (warm-up)    {r['control_warmup_s']:8.2f} s")
+            print(f"  paper-style reference   {r['reference_ms_median']:8.2f} ms median "
+                  f"({1e3 / r['reference_ms_median']:.0f} Hz)")
+            print(f"  speed-up                {r['speedup']:8.1f} x")
+            print(f"  online PB update        {r['online_update_ms_median']:8.2f} ms median")
+            write_json("metrics/bench.json", {k: v for k, v in r.items() if k != "model"})
+        elif part == "train":
+            r = bench_train(params)
+            print(f"training one DPMPB ({r['epochs']} epochs, proposed data): {r['train_s']:.1f} s")
         else:
-            print(f"unknown benchmark part {part!r}; known: sim", file=sys.stderr)
+            print(f"unknown benchmark part {part!r}; known: sim, control, train", file=sys.stderr)
             return 2
     return 0
 

@@ -10,14 +10,13 @@ both samples lie in the same segment, so no transition crosses a reset.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .config import Params
+from .io import write_npz
 from .policies import make_policy
 from .sim import N_STATE, BodyState, Humanoid, STATE_LABELS
 
@@ -46,8 +45,6 @@ class Dataset:
 
     def save(self, path: str | Path) -> None:
         """Write the dataset as .npz atomically (no half-written file is ever left behind)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         arrays = dict(
             s=self.s,
             u=self.u,
@@ -60,16 +57,7 @@ class Dataset:
             elbow_pitch_deg=np.array([b.elbow_pitch_deg for b in self.body_states]),
             shoe=np.array([b.shoe for b in self.body_states]),
         )
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-        os.close(fd)
-        try:
-            # np.savez writes no timestamps into the archive members, so equal data give equal bytes.
-            with open(tmp, "wb") as fh:
-                np.savez(fh, **arrays)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
+        write_npz(path, arrays)
 
     @classmethod
     def load(cls, path: str | Path) -> "Dataset":

@@ -173,19 +173,25 @@ class TrainParams:
 
     epochs: int = 300
     learning_rate: float = 1.0e-3
+    pb_learning_rate: float = 1.0e-3
+    weight_decay: float = 0.0
     batch_size: int = 32
     sequence_length: int = 20
     window_stride: int = 5
     holdout_fraction: float = 0.2
+    holdout_block: int = 30
     rollout_steps_eval: int = 6
 
     def __post_init__(self):
         _check(self.epochs >= 1, "epochs", "must be >= 1")
         _check(self.learning_rate > 0, "learning_rate", "must be > 0")
+        _check(self.pb_learning_rate > 0, "pb_learning_rate", "must be > 0")
+        _check(self.weight_decay >= 0, "weight_decay", "must be >= 0")
         _check(self.batch_size >= 1, "batch_size", "must be >= 1")
         _check(self.sequence_length >= 2, "sequence_length", "must be >= 2")
         _check(self.window_stride >= 1, "window_stride", "must be >= 1")
         _check(0 < self.holdout_fraction < 1, "holdout_fraction", "must be in (0, 1)")
+        _check(self.holdout_block >= 2, "holdout_block", "must be >= 2")
         _check(self.rollout_steps_eval >= 1, "rollout_steps_eval", "must be >= 1")
 
 
@@ -239,19 +245,29 @@ class PushParams:
 
     force_n: float = 30.0
     duration_s: float = 0.2
+    link: str = "chest"  # the body pushed
     trials: int = 5
     steps: int = 30  # 6 s at 5 Hz
     body_state_deg: tuple[float, float] = (0.0, 0.0)  # (spine, offset) of the robot
-    pd1: tuple[float, float] = (0.1, 0.1)  # (K_P, K_D)
-    pd2: tuple[float, float] = (0.03, 0.1)
+    pd1: tuple[float, float] = (0.0025, 0.0025)  # (K_P, K_D)
+    pd2: tuple[float, float] = (0.00075, 0.0025)
     wrong_pb_states_deg: tuple[tuple[float, float], ...] = ((-5.0, -0.5), (5.0, 0.5))
     cost_variants: tuple[tuple[float, float], ...] = ((0.0, 3.0), (1.0, 3.0), (0.0, 10.0))  # (C_f, C_u), C_l fixed
+    standing_steps: int = 5  # control steps standing (theta_ref = 0) before the push: z_ref and offset
+    max_push_delay_s: float = 0.2  # the push starts at a seeded random phase in [0, this)
+    pd_tuning_kp: tuple[float, ...] = (-0.3, -0.1, -0.03, -0.01, -0.003, 0.0, 0.003, 0.01, 0.03)
+    pd_tuning_kd: tuple[float, ...] = (-0.01, -0.003, -0.001, 0.0, 0.001, 0.003, 0.01)
+    pd_tuning_trials: int = 3  # push trials per gain pair, seeded apart from the evaluation trials
 
     def __post_init__(self):
         _check(self.force_n >= 0, "force_n", "must be >= 0")
         _check(self.duration_s > 0, "duration_s", "must be > 0")
         _check(self.trials >= 1, "trials", "must be >= 1")
         _check(self.steps >= 1, "steps", "must be >= 1")
+        _check(self.standing_steps >= 1, "standing_steps", "must be >= 1")
+        _check(self.max_push_delay_s >= 0, "max_push_delay_s", "must be >= 0")
+        _check(len(self.pd_tuning_kp) >= 1 and len(self.pd_tuning_kd) >= 1, "pd_tuning_kp", "needs at least one value")
+        _check(self.pd_tuning_trials >= 1, "pd_tuning_trials", "must be >= 1")
 
 
 @dataclass(frozen=True)

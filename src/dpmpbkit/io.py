@@ -28,3 +28,20 @@ def read_json(path: str | Path):
     if not path.exists():
         raise FileNotFoundError(f"{path} does not exist; run the stage that makes it first (dvc repro)")
     return json.loads(path.read_text())
+
+
+def write_npz(path: str | Path, arrays: dict) -> None:
+    """Write arrays as .npz atomically; equal arrays give equal bytes (no timestamps inside)."""
+    import numpy as np
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
+    os.close(fd)
+    try:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)

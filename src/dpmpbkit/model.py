@@ -101,6 +101,13 @@ class DPMPB(nn.Module):
             preds.append(s)
         return torch.stack(preds, dim=1), hidden
 
+    def rollout_engine(self):
+        """A compiled copy of this model's rollout with a hand-written dL/du
+        (:class:`dpmpbkit.fast_rollout.RolloutEngine`)."""
+        from .fast_rollout import RolloutEngine
+
+        return RolloutEngine(self)
+
 
 def save_model(model: DPMPB, path: str | Path, extra: dict | None = None) -> None:
     """Save weights, normalisation, sizes and whatever ``extra`` holds (trained PBs, params)."""
@@ -132,3 +139,4 @@ def load_model(path: str | Path) -> tuple[DPMPB, dict]:
     model.load_state_dict(blob["state_dict"])
     model.eval()
     return model, blob["extra"]
+

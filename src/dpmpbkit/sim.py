@@ -125,6 +125,7 @@ class Humanoid:
         self._push_remaining = 0
         self._push_delay = 0
         self._push_force = np.zeros(3)
+        self._push_body = self._chest_id
         self.push_steps_applied = 0
 
     # ------------------------------------------------------------------ body state
@@ -232,13 +233,13 @@ class Humanoid:
                 self._push_delay -= k
             elif self._push_remaining > 0:
                 k = min(n, self._push_remaining)
-                self.data.xfrc_applied[self._chest_id, :3] = self._push_force
+                self.data.xfrc_applied[self._push_body, :3] = self._push_force
                 mujoco.mj_step(self.model, self.data, nstep=k)
                 self._push_remaining -= k
                 self.push_steps_applied += k
                 if self._push_remaining == 0:
                     # xfrc_applied persists until overwritten: clear it the moment the push ends.
-                    self.data.xfrc_applied[self._chest_id, :] = 0.0
+                    self.data.xfrc_applied[self._push_body, :] = 0.0
             else:
                 k = n
                 mujoco.mj_step(self.model, self.data, nstep=k)
@@ -250,14 +251,23 @@ class Humanoid:
         duration_s: float,
         direction: tuple[float, float, float] = (1.0, 0.0, 0.0),
         delay_s: float = 0.0,
+        link: str = "chest",
     ) -> int:
-        """Push the chest with ``force_n`` along ``direction`` for round(duration/dt) physics steps.
+        """Push ``link`` (a body: chest, torso, pelvis, ...) with ``force_n`` along ``direction``
+        for round(duration/dt) physics steps, at the link's centre of mass.
 
         The push starts ``delay_s`` after the current time, during the following
         :meth:`step` calls. Returns the number of physics steps it will act.
         """
         if duration_s <= 0 or delay_s < 0:
             raise ValueError("a push needs duration_s > 0 and delay_s >= 0")
+        body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, link)
+        if body < 0:
+            names = [self.model.body(i).name for i in range(1, self.model.nbody)]
+            raise ValueError(f"no link {link!r} to push; the robot's links are {names}")
+        if self._push_remaining > 0:
+            self.data.xfrc_applied[self._push_body, :] = 0.0
+        self._push_body = body
         direction = np.asarray(direction, dtype=float)
         norm = np.linalg.norm(direction)
         if norm == 0:
@@ -326,9 +336,11 @@ class Humanoid:
     @property
     def fallen(self) -> bool:
         """True if the torso tilts past fall_tilt_deg, the pelvis sinks below fall_height_m,
-        or both feet have left the floor (no load on any load cell)."""
+        both feet have left the floor (no load on any load cell), or the simulation diverged."""
         d = self.data
         up = d.xmat[self._torso_id].reshape(3, 3)[:, 2]
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, up[2]))))
         airborne = self.load_cell_forces().sum() <= 1e-6
-        return tilt > self.params.fall_tilt_deg or d.xpos[self._pelvis_id, 2] < self.params.fall_height_m or airborne
+        diverged = not np.isfinite(d.qpos).all()  # a simulation blown up by wild commands counts as a fall
+        return (diverged or tilt > self.params.fall_tilt_deg or d.xpos[self._pelvis_id, 2] < self.params.fall_height_m
+                or airborne)

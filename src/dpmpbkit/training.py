@@ -1,8 +1,8 @@
 """Training of DPMPB: the weights W and one parametric bias p_k per body state, together.
 
 Paper section II-C: every p_k starts at 0 and is optimised with W by the mean squared
-error of next-state prediction (Adam). The last ``holdout_fraction`` of every body
-state's samples is held out for evaluation. Training works on windows of
+error of next-state prediction (Adam). Interleaved blocks (``holdout_fraction`` of
+every body state's samples) are held out for evaluation. Training works on windows of
 ``sequence_length`` transitions that never cross a segment boundary (a reset).
 """
 
@@ -35,13 +35,22 @@ class Sequences:
     def n_states(self) -> int:
         return int(self.state_index.max()) + 1
 
-    def split(self, holdout_fraction: float) -> np.ndarray:
-        """Boolean mask of held-out samples: the last fraction of every body state's samples."""
+    def split(self, holdout_fraction: float, block: int) -> np.ndarray:
+        """Boolean mask of held-out samples: blocks of ``block`` consecutive samples of every body
+        state, every n-th block held out (n = round(1 / holdout_fraction)), the last block first.
+
+        Interleaved blocks rather than the last part of each state's data, because the
+        Gradual and Proposed policies grow their amplitude over time: a held-out tail would
+        test extrapolation to larger commands than any trained on.
+        """
+        n = max(2, int(round(1.0 / holdout_fraction)))
         held = np.zeros(len(self.s), dtype=bool)
         for k in range(self.n_states):
             idx = np.flatnonzero(self.state_index == k)
-            n_hold = max(1, int(round(len(idx) * holdout_fraction)))
-            held[idx[-n_hold:]] = True
+            blocks = np.arange(len(idx)) // block
+            n_blocks = blocks[-1] + 1 if len(idx) else 0
+            chosen = (n_blocks - 1 - blocks) % n == 0
+            held[idx[chosen]] = True
         return held
 
     def segments(self, mask: np.ndarray | None = None) -> list[np.ndarray]:
@@ -85,7 +94,7 @@ def train_dpmpb(
 
     torch.manual_seed(seed)
     gen = torch.Generator().manual_seed(seed)
-    held = data.split(train_params.holdout_fraction)
+    held = data.split(train_params.holdout_fraction, train_params.holdout_block)
     train_runs = data.segments(~held)
     L = train_params.sequence_length
     starts = _windows(train_runs, L, train_params.window_stride)
@@ -100,10 +109,15 @@ def train_dpmpb(
     model.set_normalisation(s[train_mask], u[train_mask])
     s_n, u_n = model.normalise_s(s), model.normalise_u(u)
     pb = torch.zeros(data.n_states, model_params.n_pb, requires_grad=learn_pb)
-    params = list(model.parameters()) + ([pb] if learn_pb else [])
-    opt = torch.optim.Adam(params, lr=train_params.learning_rate)
+    # Decoupled weight decay (AdamW) on W only; p has its own learning rate and no decay.
+    groups = [{"params": list(model.parameters()), "lr": train_params.learning_rate,
+               "weight_decay": train_params.weight_decay}]
+    if learn_pb:
+        groups.append({"params": [pb], "lr": train_params.pb_learning_rate, "weight_decay": 0.0})
+    opt = torch.optim.AdamW(groups)
     offsets = torch.arange(L + 1)
     starts_t = torch.as_tensor(starts)
+    held_starts = torch.as_tensor(_windows(data.segments(held), L, L))
     curve = []
     bar = tqdm(range(train_params.epochs), desc="train", disable=not progress)
     for epoch in bar:
@@ -122,20 +136,26 @@ def train_dpmpb(
             opt.step()
             total += loss.item() * len(idx)
             count += len(idx)
-        curve.append({"epoch": epoch + 1, "train_mse": total / count})
+        row = {"epoch": epoch + 1, "train_mse": total / count}
+        if len(held_starts):
+            with torch.no_grad():
+                idx = held_starts[:, None] + offsets
+                pred, _ = model.forward_normalised(s_n[idx[:, :-1]], u_n[idx[:, :-1]], pb[k_idx[idx[:, 0]]])
+                row["holdout_mse"] = torch.mean((pred - s_n[idx[:, 1:]]) ** 2).item()
+        curve.append(row)
         bar.set_postfix(mse=f"{total / count:.4f}")
     model.eval()
     return TrainResult(model, pb.detach().numpy().copy(), curve)
 
 
 @torch.no_grad()
-def evaluate(model: DPMPB, pb: np.ndarray, data: Sequences, holdout_fraction: float, horizon: int) -> dict:
-    """1-step (teacher-forced) and ``horizon``-step open-loop MSE on held-out transitions, normalised units.
+def evaluate(model: DPMPB, pb: np.ndarray, data: Sequences, held: np.ndarray, horizon: int) -> dict:
+    """1-step (teacher-forced) and ``horizon``-step open-loop MSE on the transitions inside ``held``
+    (a mask, e.g. ``data.split(...)``), in normalised units.
 
     The LSTM state is carried along each real segment from its start, so a held-out
     prediction sees the true past, as a controller on the robot would.
     """
-    held = data.split(holdout_fraction)
     s = torch.as_tensor(data.s, dtype=torch.float32)
     u = torch.as_tensor(data.u, dtype=torch.float32)
     pb_t = torch.as_tensor(pb, dtype=torch.float32)

@@ -1,0 +1,109 @@
+"""The whole pipeline over several seeds, through DVC's experiment queue, and the claims table.
+
+``python -m dpmpbkit claims --seeds 0 1 2`` queues one experiment per seed
+(``dvc exp run --queue -n seed-<n> -S seed=<n>``), starts the queue, waits for it, reads
+every experiment's metric files from ``dvc exp show --json``, and writes the claims
+table (mean ± spread over seeds) to ``metrics/claims.md`` and into the README between
+its claims markers. ``--no-run`` only gathers experiments that have already run.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from .claims import evaluate_claims, render_markdown
+
+METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes")
+BEGIN, END = "<!-- claims:begin -->", "<!-- claims:end -->"
+
+
+def _dvc(*args: str, check: bool = True) -> str:
+    out = subprocess.run([sys.executable, "-m", "dvc", *args], capture_output=True, text=True)
+    if check and out.returncode != 0:
+        raise RuntimeError(f"dvc {' '.join(args)} failed:\n{out.stdout[-2000:]}{out.stderr[-2000:]}")
+    return out.stdout
+
+
+def queue_seeds(seeds: list[int], jobs: int = 1, poll_s: float = 20.0, timeout_s: float = 4 * 3600) -> None:
+    """Queue and run the pipeline once per seed; returns when the queue is empty."""
+    for seed in seeds:
+        _dvc("exp", "run", "--queue", "-n", f"seed-{seed}", "-S", f"seed={seed}")
+    _dvc("queue", "start", "-j", str(jobs))
+    start = time.monotonic()
+    while True:
+        status = _dvc("queue", "status", check=False)
+        busy = [line for line in status.splitlines() if " Queued" in line or " Running" in line]
+        if not busy:
+            break
+        if time.monotonic() - start > timeout_s:
+            raise RuntimeError(f"the experiment queue did not finish within {timeout_s:.0f} s:\n{status}")
+        print(f"[{time.monotonic() - start:6.0f} s] {len(busy)} experiment(s) queued or running", flush=True)
+        time.sleep(poll_s)
+    failed = [line for line in _dvc("queue", "status", check=False).splitlines() if " Failed" in line]
+    if failed:
+        print("some experiments failed (see `dvc queue logs <task>`):\n" + "\n".join(failed), file=sys.stderr)
+
+
+def _walk(node):
+    if isinstance(node, dict):
+        yield node
+        for v in node.values():
+            yield from _walk(v)
+    elif isinstance(node, list):
+        for v in node:
+            yield from _walk(v)
+
+
+def _metrics_of(data: dict) -> dict:
+    run = {}
+    for path, blob in (data.get("metrics") or {}).items():
+        name = Path(path).stem
+        if name in METRIC_FILES and isinstance(blob, dict) and "data" in blob:
+            run[name] = blob["data"]
+    return run
+
+
+def gather_experiments(seeds: list[int]) -> dict[int, dict]:
+    """Metric files of the experiments named seed-<n>, from ``dvc exp show --json``."""
+    shown = json.loads(_dvc("exp", "show", "--json", "--no-fetch") or "[]")
+    found = {}
+    for node in _walk(shown):
+        name = node.get("name")
+        if isinstance(name, str) and name.startswith("seed-") and isinstance(node.get("data"), dict):
+            try:
+                seed = int(name[len("seed-"):])
+            except ValueError:
+                continue
+            if seed in seeds and seed not in found:
+                found[seed] = _metrics_of(node["data"])
+    return found
+
+
+def workspace_metrics(root: str | Path = ".") -> dict:
+    """The metric files of the workspace (the last `make repro`)."""
+    run = {}
+    for name in METRIC_FILES:
+        path = Path(root) / "metrics" / f"{name}.json"
+        if path.exists():
+            run[name] = json.loads(path.read_text())
+    return run
+
+
+def write_claims(runs: dict[int, dict], table_path: str | Path = "metrics/claims.md",
+                 readme: str | Path | None = "README.md") -> str:
+    """Render the claims table for ``runs`` (seed -> metric files), write it, update the README block."""
+    seeds = sorted(runs)
+    text = render_markdown(evaluate_claims([runs[s] for s in seeds]), seeds)
+    Path(table_path).parent.mkdir(parents=True, exist_ok=True)
+    Path(table_path).write_text(text)
+    if readme is not None and Path(readme).exists():
+        body = Path(readme).read_text()
+        if BEGIN in body and END in body:
+            head, rest = body.split(BEGIN, 1)
+            _, tail = rest.split(END, 1)
+            Path(readme).write_text(f"{head}{BEGIN}\n{text}{END}{tail}")
+    return text
