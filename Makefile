@@ -27,12 +27,14 @@ repro: setup
 	@echo "Metrics:            metrics/ (dvc metrics show)"
 	@ls metrics/*.json
 	@echo "Executed notebooks: outputs/notebooks/"
+	@echo
+	@$(PY) -m dpmpbkit claims --workspace
 
 test: setup
 	pytest
 
 bench: setup
-	$(PY) -m dpmpbkit.bench
+	$(PY) -m dpmpbkit.bench sim control
 
 clean-venv:
 	rm -rf $(VENV)

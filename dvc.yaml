@@ -9,6 +9,7 @@ vars:
       gradual: {data: gradual}
       proposed: {data: proposed}
       proposed_nopb: {data: proposed}
+      shoes: {data: shoes}
 
 # `dvc plots show` draws the training curves: train and held-out MSE per epoch, every run.
 plots:
@@ -26,6 +27,9 @@ stages:
         -p method ${item} -p out_path data/collect/${item}.npz
       deps:
         - notebooks/01_collect.ipynb
+        - src/dpmpbkit/config.py
+        - src/dpmpbkit/io.py
+        - src/dpmpbkit/experiments.py
         - src/dpmpbkit/robot_model.py
         - src/dpmpbkit/sim.py
         - src/dpmpbkit/policies.py
@@ -48,13 +52,49 @@ stages:
         - data/collect/${item}.npz
         - outputs/notebooks/01_collect_${item}.ipynb
 
+  collect_shoes:
+    cmd: >-
+      ${nb} notebooks/01_collect.ipynb outputs/notebooks/01_collect_shoes.ipynb
+      -p method proposed -p experiment shoes -p out_path data/collect/shoes.npz
+    deps:
+      - notebooks/01_collect.ipynb
+      - src/dpmpbkit/config.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/experiments.py
+      - src/dpmpbkit/robot_model.py
+      - src/dpmpbkit/sim.py
+      - src/dpmpbkit/policies.py
+      - src/dpmpbkit/collection.py
+    params:
+      - seed
+      - robot
+      - shoes
+      - collect.steps_per_state
+      - collect.n_cnt
+      - collect.c_diff_rad
+      - collect.c_init_diff_rad
+      - collect.theta_min_rad
+      - collect.theta_max_rad
+      - shoe_experiment.train_shoes
+      - shoe_experiment.postures
+    outs:
+      - data/collect/shoes.npz
+      - outputs/notebooks/01_collect_shoes.ipynb
+
   collect_summary:
     cmd: ${nb} notebooks/01_collect_summary.ipynb outputs/notebooks/01_collect_summary.ipynb
     deps:
       - notebooks/01_collect_summary.ipynb
+      - src/dpmpbkit/config.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/experiments.py
+      - src/dpmpbkit/collection.py
+      - src/dpmpbkit/sim.py
       - src/dpmpbkit/plotting.py
       - src/dpmpbkit/metrics.py
-      - data/collect
+      - data/collect/random.npz
+      - data/collect/gradual.npz
+      - data/collect/proposed.npz
     params:
       - collect.methods
       - robot.control_period_s
@@ -75,6 +115,10 @@ stages:
         -p model_path data/models/${key}.pt -p curve_path metrics/curves/train_${key}.csv
       deps:
         - notebooks/02_train.ipynb
+        - src/dpmpbkit/config.py
+        - src/dpmpbkit/io.py
+        - src/dpmpbkit/experiments.py
+        - src/dpmpbkit/collection.py
         - src/dpmpbkit/model.py
         - src/dpmpbkit/training.py
         - data/collect/${item.data}.npz
@@ -93,9 +137,16 @@ stages:
     cmd: ${nb} notebooks/03_pb_map.ipynb outputs/notebooks/03_pb_map.ipynb
     deps:
       - notebooks/03_pb_map.ipynb
+      - src/dpmpbkit/config.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/experiments.py
+      - src/dpmpbkit/model.py
       - src/dpmpbkit/pb_space.py
       - src/dpmpbkit/plotting.py
-      - data/models
+      - data/models/random.pt
+      - data/models/gradual.pt
+      - data/models/proposed.pt
+      - data/models/proposed_nopb.pt
     params:
       - seed
       - collect.methods
@@ -114,13 +165,20 @@ stages:
     cmd: ${nb} notebooks/04_online.ipynb outputs/notebooks/04_online.ipynb
     deps:
       - notebooks/04_online.ipynb
+      - src/dpmpbkit/config.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/experiments.py
+      - src/dpmpbkit/model.py
+      - src/dpmpbkit/fast_rollout.py
       - src/dpmpbkit/online.py
       - src/dpmpbkit/pb_space.py
       - src/dpmpbkit/sim.py
       - src/dpmpbkit/robot_model.py
       - src/dpmpbkit/policies.py
       - src/dpmpbkit/plotting.py
-      - data/models
+      - data/models/random.pt
+      - data/models/gradual.pt
+      - data/models/proposed.pt
     params:
       - seed
       - robot
@@ -140,6 +198,11 @@ stages:
     cmd: ${nb} notebooks/05_push.ipynb outputs/notebooks/05_push.ipynb
     deps:
       - notebooks/05_push.ipynb
+      - src/dpmpbkit/config.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/experiments.py
+      - src/dpmpbkit/model.py
+      - src/dpmpbkit/policies.py
       - src/dpmpbkit/controller.py
       - src/dpmpbkit/push.py
       - src/dpmpbkit/online.py
@@ -147,7 +210,10 @@ stages:
       - src/dpmpbkit/sim.py
       - src/dpmpbkit/robot_model.py
       - src/dpmpbkit/plotting.py
-      - data/models
+      - src/dpmpbkit/fast_rollout.py
+      - data/models/random.pt
+      - data/models/gradual.pt
+      - data/models/proposed.pt
     params:
       - seed
       - robot
@@ -169,4 +235,43 @@ stages:
       - metrics/control.json:
           cache: false
       - metrics/control_setup.json:
+          cache: false
+
+  shoes:
+    cmd: ${nb} notebooks/06_shoes.ipynb outputs/notebooks/06_shoes.ipynb
+    deps:
+      - notebooks/06_shoes.ipynb
+      - src/dpmpbkit/config.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/experiments.py
+      - src/dpmpbkit/model.py
+      - src/dpmpbkit/policies.py
+      - src/dpmpbkit/pb_space.py
+      - src/dpmpbkit/controller.py
+      - src/dpmpbkit/fast_rollout.py
+      - src/dpmpbkit/push.py
+      - src/dpmpbkit/online.py
+      - src/dpmpbkit/metrics.py
+      - src/dpmpbkit/sim.py
+      - src/dpmpbkit/robot_model.py
+      - src/dpmpbkit/plotting.py
+      - data/models/shoes.pt
+    params:
+      - seed
+      - robot
+      - shoes
+      - collect
+      - online
+      - control
+      - push
+      - shoe_experiment
+    outs:
+      - outputs/notebooks/06_shoes.ipynb
+      - data/push_shoes
+      - figures/act_pb.png:
+          cache: false
+      - figures/act_control.png:
+          cache: false
+    metrics:
+      - metrics/shoes.json:
           cache: false

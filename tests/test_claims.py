@@ -37,6 +37,18 @@ def test_claims_hold_when_the_numbers_say_so():
     assert v["C10"] == "not measured"
 
 
+def test_shoe_claim_needs_every_part():
+    push = {"none": {"E_z": 0.35, "E_z_std": 0.01, "trials": 5}, "proposed": {"E_z": 0.30, "E_z_std": 0.01, "trials": 5}}
+    shoes = {"silhouette_by_shoe": 0.5,
+             "online": {"Soft-Pink_U": {"dist_to_matching_trained_pb": 0.1, "start_dist_to_matching_trained_pb": 1.0},
+                        "Hard-White_Z": {"nearest_shoe": "Hard-Bare"}},
+             "pushes": {"Hard-Bare_Z": push, "Soft-Pink_Z": push}}
+    assert verdicts([dict(run(), shoes=shoes)])["C10"] == "holds"
+    worse = copy.deepcopy(shoes)
+    worse["online"]["Hard-White_Z"]["nearest_shoe"] = "Soft-Pink"
+    assert verdicts([dict(run(), shoes=worse)])["C10"] == "does not hold"
+
+
 def test_one_contrary_seed_breaks_a_claim():
     bad = run(ez_proposed=0.5)
     v = verdicts([run(), bad])

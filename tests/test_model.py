@@ -1,3 +1,5 @@
+import copy
+
 import numpy as np
 import pytest
 import torch
@@ -79,12 +81,36 @@ def test_online_update_leaves_weights_untouched_respects_thresholds_and_lowers_l
     updated = [adapter.observe(st, ut) for st, ut in zip(s, u)]
     assert not any(updated[:20]) and all(updated[20:])  # starts once more than N_thre samples exist
     assert len(adapter.buffer) == 15  # at most N_max, the newest
-    assert np.array_equal(adapter.buffer[-1][0], s[-1].astype(np.float32))
+    assert np.array_equal(adapter.buffer[-1][0], s[-1])
     for k, v in result.model.state_dict().items():
         assert torch.equal(v, before[k]), k
     loss_adapted = adapter.buffer_loss()
-    adapter.p.data.zero_()
+    adapter.set_pb(np.zeros(2))
     assert loss_adapted < adapter.buffer_loss()
+
+
+def test_compiled_online_update_equals_the_autograd_one(trained):
+    """The adapter on DPMPB's compiled pass gives the same p path as through autograd."""
+    _, _, result = trained
+
+    class AutogradOnly:  # the same model without rollout_engine
+        def __init__(self, m):
+            self.m = m
+            self.s_mean, self.s_std, self.u_mean, self.u_std = m.s_mean, m.s_std, m.u_mean, m.u_std
+
+        def forward_normalised(self, *a):
+            return self.m.forward_normalised(*a)
+
+    model = copy.deepcopy(result.model).double()
+    params = OnlineParams(n_thre=10, n_max=10, n_batch=10, learning_rate=0.05, momentum=0.9)
+    fast, slow = OnlinePBAdapter(model, np.zeros(2), params), OnlinePBAdapter(AutogradOnly(model), np.zeros(2), params)
+    assert fast.engine is not None and slow.engine is None
+    s, u = linear_system(GAINS[1], 30, np.random.default_rng(3))
+    for st, ut in zip(s, u):
+        fast.observe(st, ut)
+        slow.observe(st, ut)
+        assert np.allclose(fast.pb, slow.pb, rtol=1e-9, atol=1e-12)
+    assert fast.updates == 20 and np.linalg.norm(fast.pb) > 0
 
 
 def test_save_load_predicts_the_same(trained, tmp_path):

@@ -54,12 +54,14 @@ def pipeline(params_dict, tmp_path_factory):
 
 
 def test_every_stage_writes_its_outputs(pipeline):
-    for fig in ("sim_collect", "sim_pb_map", "sim_pb", "sim_control1", "sim_control2", "sim_control3"):
+    for fig in ("sim_collect", "sim_pb_map", "sim_pb", "sim_control1", "sim_control2", "sim_control3",
+                "act_pb", "act_control"):
         assert (pipeline / f"figures/{fig}.png").stat().st_size > 5_000, fig
-    for run in ("random", "gradual", "proposed", "proposed_nopb"):
+    for run in ("random", "gradual", "proposed", "proposed_nopb", "shoes"):
         assert (pipeline / f"data/models/{run}.pt").exists()
         assert (pipeline / f"metrics/curves/train_{run}.csv").read_text().startswith("epoch,train_mse")
     assert len(list((pipeline / "data/push").glob("*.npz"))) == 12
+    assert len(list((pipeline / "data/push_shoes").glob("*.npz"))) == 4
 
 
 def test_metric_files_have_the_named_keys(pipeline):
@@ -67,7 +69,7 @@ def test_metric_files_have_the_named_keys(pipeline):
         return json.loads((pipeline / f"metrics/{name}.json").read_text())
 
     train = read("train")
-    assert set(train) == {"random", "gradual", "proposed", "proposed_nopb"}
+    assert set(train) == {"random", "gradual", "proposed", "proposed_nopb"}  # E8's model is not an E2 run
     assert {"mse_1step", "mse_6step"} <= set(train["proposed"])
     assert set(read("pb")["proposed"]) >= {"procrustes_disparity"}
     online = read("online")
@@ -80,6 +82,11 @@ def test_metric_files_have_the_named_keys(pipeline):
                             "proposed_cf0_cu3", "proposed_cf1_cu3", "proposed_cf0_cu10"}
     for m in control.values():
         assert set(m) == {"E_z", "E_z_std", "E_f", "E_f_std", "falls", "trials"}
+    shoes = read("shoes")
+    assert {"silhouette_by_shoe", "online", "pushes"} <= set(shoes)
+    assert set(shoes["online"]) == {"Soft-Pink_U", "Soft-Navy_Z", "Hard-White_Z"}
+    assert set(shoes["online"]["Hard-White_Z"]["dist_to_shoe"]) == {"Hard-Bare", "Soft-Pink", "Soft-Navy"}
+    assert set(shoes["pushes"]) == {"Hard-Bare_Z", "Soft-Pink_Z"}
 
 
 def test_a_second_repro_has_nothing_to_do(pipeline):

@@ -169,3 +169,24 @@ def test_shoes_differ_hard_pair_and_soft_pair_alike(params):
     across = min(abs(sink[h] - sink[s]) for h in ("Hard-Bare", "Hard-White") for s in ("Soft-Pink", "Soft-Navy"))
     assert hard < across and soft < across
     assert sink["Soft-Pink"] > 2 * sink["Hard-Bare"]
+
+
+def test_shoes_differ_in_the_zmp_response_to_the_same_push(params):
+    """The same 30 N push, no control: E_z differs for all four shoes; the peak of z_x puts
+    the hard pair and the soft pair each closer within than across."""
+    import dataclasses
+
+    from dpmpbkit.controller import HoldController
+    from dpmpbkit.metrics import zmp_error
+    from dpmpbkit.push import push_test
+
+    p = dataclasses.replace(params, push=dataclasses.replace(params.push, standing_steps=2))
+    ez, peak = {}, {}
+    for shoe in ("Hard-Bare", "Hard-White", "Soft-Pink", "Soft-Navy"):
+        rec = push_test(p, BodyState(shoe=shoe), HoldController, 30.0, trials=1, steps=15, seed=0)
+        ez[shoe] = float(zmp_error(rec.s, rec.z_offset, rec.fall_step)[0])
+        peak[shoe] = float(np.max(rec.s[0, :, 0] - rec.z_offset[0, 0]))
+    assert len({round(v, 5) for v in ez.values()}) == 4
+    within = max(abs(peak["Hard-Bare"] - peak["Hard-White"]), abs(peak["Soft-Pink"] - peak["Soft-Navy"]))
+    across = min(abs(peak[h] - peak[s]) for h in ("Hard-Bare", "Hard-White") for s in ("Soft-Pink", "Soft-Navy"))
+    assert within < across

@@ -21,7 +21,7 @@ def _cmd_collect(args) -> int:
     from .metrics import collect_metrics
 
     params = load_params(args.params)
-    dataset = run_collection(params, args.method, args.out, progress=not args.quiet)
+    dataset = run_collection(params, args.method, args.out, progress=not args.quiet, experiment=args.experiment)
     print(json.dumps(collect_metrics(dataset)))
     return 0
 
@@ -84,6 +84,11 @@ def _cmd_claims(args) -> int:
     missing = sorted(set(args.seeds) - set(runs))
     if missing:
         raise RuntimeError(f"no finished experiment for seed(s) {missing}; see `dvc exp show` and `dvc queue status`")
+    if args.with_workspace:
+        seed = load_params(args.params).seed
+        if seed in runs:
+            raise ValueError(f"--with-workspace: the workspace's seed {seed} is also in --seeds")
+        runs[seed] = workspace_metrics()
     print(write_claims(runs, readme=None if args.no_readme else "README.md"))
     return 0
 
@@ -102,8 +107,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--params", default="params.yaml")
     p.set_defaults(func=_cmd_check_params)
 
-    p = sub.add_parser("collect", help="E1: collect the simulated body states with one method")
+    p = sub.add_parser("collect", help="E1: collect the simulated body states with one method (or E8's shoe states)")
     p.add_argument("method", choices=COLLECTION_METHODS)
+    p.add_argument("--experiment", choices=["sim", "shoes"], default="sim",
+                   help="sim: the 9 states of E1; shoes: the 12 shoe x posture states of E8")
     p.add_argument("--params", default="params.yaml")
     p.add_argument("--out", required=True, help="output .npz")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -150,6 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-run", action="store_true", help="only gather experiments that have already run")
     p.add_argument("--no-readme", action="store_true", help="do not update the README's table")
     p.add_argument("--workspace", action="store_true", help="print the table of the workspace's metrics (one seed)")
+    p.add_argument("--with-workspace", action="store_true",
+                   help="add the workspace's own run (the seed of params.yaml; run `make repro` first) to --seeds")
     p.add_argument("--params", default="params.yaml")
     p.set_defaults(func=_cmd_claims)
 

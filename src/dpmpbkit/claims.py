@@ -155,19 +155,51 @@ def evaluate_claims(runs: list[dict]) -> list[ClaimRow]:
     rows.append(ClaimRow("C9 C_f 0 -> 1 clearly lowers E_f", "E_f falls to 0.674 (smaller than with C_f = 0)",
                          f"E_f {_ms(v[:, 0])} N vs {_ms(v[:, 1])} N (ratio {_ms(ratio)})", int(ok.sum()), len(ok)))
 
-    v = _collect(runs, ["shoes/hard_bare/E_z_proposed", "shoes/hard_bare/E_z_none",
-                        "shoes/soft_pink/E_z_proposed", "shoes/soft_pink/E_z_none"])
-    rows.append(ClaimRow("C10 (E8) PBs cluster by shoe; Hard-White near Hard-Bare; E_z(Proposed) < E_z(None) on both",
-                         "0.296 vs 0.349 Hard-Bare, 0.246 vs 0.322 Soft-Pink (real robot)",
-                         "not built yet" if not len(v) else
-                         f"Hard-Bare {_ms(v[:, 0])} vs {_ms(v[:, 1])}, Soft-Pink {_ms(v[:, 2])} vs {_ms(v[:, 3])}",
-                         int(np.sum((v[:, 0] < v[:, 1]) & (v[:, 2] < v[:, 3]))), len(v)))
+    rows.append(_shoe_claim(runs))
     return rows
+
+
+def _shoe_claim(runs: list[dict]) -> ClaimRow:
+    """C10: PBs cluster by shoe; Hard-White's online p lands nearest Hard-Bare; online p
+    approaches the matching trained state; E_z(Proposed) clearly < E_z(None) on both pushes."""
+    held, parts = 0, []
+    measured = [r["shoes"] for r in runs if "shoes" in r]
+    for s in measured:
+        sil = s.get("silhouette_by_shoe", float("nan"))
+        hw = s.get("online", {}).get("Hard-White_Z", {}).get("nearest_shoe")
+        approach = [o["dist_to_matching_trained_pb"] < o["start_dist_to_matching_trained_pb"]
+                    for o in s.get("online", {}).values() if "dist_to_matching_trained_pb" in o]
+        better = []
+        for state, row in s.get("pushes", {}).items():
+            a, b = row["none"], row["proposed"]
+            n = min(a.get("trials", 1), b.get("trials", 1))
+            better.append(a["E_z"] - b["E_z"] > 2.0 * np.sqrt((a["E_z_std"] ** 2 + b["E_z_std"] ** 2) / n))
+        held += int(sil > 0.25 and hw == "Hard-Bare" and all(approach) and len(better) > 0 and all(better))
+        parts.append((sil, hw, sum(approach), len(approach), s.get("pushes", {}), s.get("silhouette_by_sole", np.nan)))
+    if not measured:
+        return ClaimRow("C10 (E8) PBs cluster by shoe; Hard-White near Hard-Bare; online p approaches; "
+                        "E_z(Proposed) < E_z(None) on both", "0.296 vs 0.349 Hard-Bare, 0.246 vs 0.322 Soft-Pink "
+                        "(real robot)", "not measured", 0, 0)
+    sil = [p[0] for p in parts]
+    hw = ", ".join(sorted({str(p[1]) for p in parts}))
+    pushes = parts[0][4]
+    ez = "; ".join(
+        f"{state.replace('_', '/')}: Proposed {_ms([p[4][state]['proposed']['E_z'] for p in parts])} vs None "
+        f"{_ms([p[4][state]['none']['E_z'] for p in parts])}" for state in pushes)
+    return ClaimRow("C10 (E8) PBs cluster by shoe (silhouette > 0.25); Hard-White's online p nearest Hard-Bare; "
+                    "online p approaches the matching state; E_z(Proposed) clearly < E_z(None) on both pushes",
+                    "0.296 vs 0.349 Hard-Bare, 0.246 vs 0.322 Soft-Pink (real robot)",
+                    f"silhouette by shoe {_ms(sil)} (by hard/soft sole {_ms([p[5] for p in parts])}); "
+                    f"Hard-White nearest {hw}; online p closer to its state in "
+                    f"{sum(p[2] for p in parts)}/{sum(p[3] for p in parts)} runs; {ez}", held, len(measured))
 
 
 def render_markdown(rows: list[ClaimRow], seeds: list[int]) -> str:
     """The claims table as Markdown."""
-    head = f"Measured over seeds {', '.join(map(str, seeds))} (mean ± standard deviation over seeds).\n\n"
+    if len(seeds) == 1:
+        head = f"Measured with seed {seeds[0]} (one whole-pipeline run; spread over seeds: `claims --seeds`).\n\n"
+    else:
+        head = f"Measured over seeds {', '.join(map(str, seeds))} (mean ± standard deviation over seeds).\n\n"
     lines = ["| claim | paper | ours | verdict |", "|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r.claim} | {r.paper} | {r.ours} | {r.verdict} |")

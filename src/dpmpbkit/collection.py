@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .config import Params
-from .io import write_npz
+from .io import read_npz, write_npz
 from .policies import make_policy
 from .sim import N_STATE, BodyState, Humanoid, STATE_LABELS
 
@@ -61,15 +61,12 @@ class Dataset:
 
     @classmethod
     def load(cls, path: str | Path) -> "Dataset":
-        path = Path(path)
-        if not path.exists():
-            raise FileNotFoundError(f"collected data {path} does not exist; run the collect stage first (dvc repro collect)")
-        with np.load(path) as z:
-            states = [
-                BodyState(float(sp), float(off), float(el), str(sh))
-                for sp, off, el, sh in zip(z["spine_pitch_deg"], z["ankle_offset_deg"], z["elbow_pitch_deg"], z["shoe"])
-            ]
-            return cls(z["s"], z["u"], z["state_index"], z["segment"], states, z["falls"])
+        z = read_npz(path, "collected data", "collect")
+        states = [
+            BodyState(float(sp), float(off), float(el), str(sh))
+            for sp, off, el, sh in zip(z["spine_pitch_deg"], z["ankle_offset_deg"], z["elbow_pitch_deg"], z["shoe"])
+        ]
+        return cls(z["s"], z["u"], z["state_index"], z["segment"], states, z["falls"])
 
 
 def sim_body_states(params: Params) -> list[BodyState]:

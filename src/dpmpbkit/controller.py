@@ -180,18 +180,26 @@ class GradientBalanceController:
         return self.engine.vjp(0, g_pred) + g_u, float(self.loss(preds, u_n[None])[0])
 
     def optimise(self, s_n, u_n):
-        """N^control_epoch rounds of gradient + best of N_batch learning rates; returns (u_seq, loss, initial loss)."""
+        """N^control_epoch rounds of gradient + best of N_batch learning rates; returns (u_seq, loss, initial loss).
+
+        The candidate of gamma_0 = 0 is the current u_seq, whose loss is already known, so
+        only the others are evaluated; if none of them is better, every further epoch
+        would repeat the same candidates, so the rounds stop there (same result).
+        """
         engine, row = self.engine, 0
         preds, _ = engine.rollout(s_n, self.hidden, u_n[None], self.pb)
         pred_row = preds[0].copy()
         init_loss = best_loss = float(self.loss(preds, u_n[None])[0])
+        step_gammas = self.gammas[self.gammas > 0]
         for _ in range(self.params.n_epoch):
             g_pred, g_u = self.loss_gradient(pred_row, u_n)
             grad = engine.vjp(row, g_pred) + g_u
-            candidates = u_n[None] - self.gammas[:, None] * grad[None]
+            candidates = u_n[None] - step_gammas[:, None] * grad[None]
             preds, _ = engine.rollout(s_n, self.hidden, candidates, self.pb)
             losses = self.loss(preds, candidates)
             row = int(np.argmin(losses))
+            if not losses[row] < best_loss:
+                break
             u_n, best_loss, pred_row = candidates[row].copy(), float(losses[row]), preds[row].copy()
         return u_n, best_loss, init_loss
 

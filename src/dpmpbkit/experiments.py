@@ -10,13 +10,43 @@ from .io import write_json, write_npz
 from .metrics import collect_metrics
 
 
-def run_collection(params: Params, method: str, out_path: str | Path, progress: bool = True) -> Dataset:
-    """E1 for one method: collect the 9 simulated body states and save them to ``out_path``."""
+COLLECTION_EXPERIMENTS = ("sim", "shoes")
+
+
+def run_collection(params: Params, method: str, out_path: str | Path, progress: bool = True,
+                   experiment: str = "sim") -> Dataset:
+    """Collect with one method and save to ``out_path``: ``experiment="sim"`` is E1 (the 9
+    simulated body states), ``"shoes"`` the 12 shoe x posture states of E8."""
     if method not in COLLECTION_METHODS:
         raise ValueError(f"unknown collection method {method!r}; choose from {COLLECTION_METHODS}")
-    dataset = collect(method, sim_body_states(params), params, COLLECTION_METHODS.index(method), progress=progress)
+    if experiment not in COLLECTION_EXPERIMENTS:
+        raise ValueError(f"unknown collection experiment {experiment!r}; choose from {COLLECTION_EXPERIMENTS}")
+    if experiment == "sim":
+        states, key = sim_body_states(params), COLLECTION_METHODS.index(method)
+    else:
+        states, key = [shoe_body_state(params, n) for n in shoe_state_names(params)], 10 + COLLECTION_METHODS.index(method)
+    dataset = collect(method, states, params, key, progress=progress)
     dataset.save(out_path)
     return dataset
+
+
+def shoe_state_names(params: Params) -> list[str]:
+    """The 12 trained states of E8, "<shoe>/<posture>"."""
+    e = params.shoe_experiment
+    return [f"{shoe}/{posture}" for shoe in e.train_shoes for posture in e.postures]
+
+
+def shoe_body_state(params: Params, name: str):
+    """"<shoe>/<posture>" (e.g. "Soft-Pink/U") as a body state (no calibration offset)."""
+    from .sim import BodyState
+
+    shoe, _, posture = name.partition("/")
+    postures = params.shoe_experiment.postures
+    if shoe not in params.shoes or posture not in postures:
+        raise ValueError(f"{name!r} is not <shoe>/<posture> with a shoe of {sorted(params.shoes)} "
+                         f"and a posture of {sorted(postures)}")
+    spine, elbow = postures[posture]
+    return BodyState(spine, 0.0, elbow, shoe)
 
 
 def summarise_collection(params: Params, data_dir: str | Path, figure_path: str | Path, metrics_path: str | Path):
@@ -40,6 +70,7 @@ TRAIN_RUNS = {
     "gradual": ("gradual", True),
     "proposed": ("proposed", True),
     "proposed_nopb": ("proposed", False),
+    "shoes": ("proposed", True),  # E8: the 12 shoe x posture states
 }
 
 
@@ -92,8 +123,7 @@ def run_training(params: Params, run: str, data_path, model_path, curve_path, pr
         "seed": params.seed,
         "train_params": dataclasses.asdict(params.train),
         "evaluation": evaluation,
-        "train_seconds": train_s,
-    }
+    }  # no wall times in the file: the same params give the same bytes
     save_model(result.model, model_path, extra)
     _write_csv(curve_path, result.curve)
     return {**evaluation, "train_seconds": train_s, "pb": result.pb}
@@ -141,15 +171,16 @@ def summarise_pb(params: Params, model_dir, figure_path, pb_metrics_path, train_
 
     n = params.train.rollout_steps_eval
     train_metrics, pb_metrics, maps = {}, {}, {}
-    for run in TRAIN_RUNS:
+    for run in (r for r in TRAIN_RUNS if r != "shoes"):
         _, pb, grid, extra = load_trained(model_dir, run)
         ev = extra["evaluation"]
-        train_metrics[run] = {"mse_1step": ev["mse_1step"], f"mse_{n}step": ev[f"mse_{n}step"],
-                              "train_seconds": extra["train_seconds"]}
+        train_metrics[run] = {"mse_1step": ev["mse_1step"], f"mse_{n}step": ev[f"mse_{n}step"]}
         if run in params.collect.methods:
             readout = AffineStateReadout(pb, grid)
             pb_metrics[run] = {"procrustes_disparity": grid_disparity(pb, grid),
-                               "affine_fit_error_deg": readout.fit_error}
+                               "affine_fit_error_deg": readout.fit_error,
+                               "affine_fit_error_spine_deg": float(readout.fit_error_per_coordinate[0]),
+                               "affine_fit_error_offset_deg": float(readout.fit_error_per_coordinate[1])}
             maps[run] = (pb, grid)
     write_json(train_metrics_path, train_metrics)
     write_json(pb_metrics_path, pb_metrics)
@@ -418,3 +449,89 @@ def controller_factory(params: Params, kind: str, body=None, kp: float | None = 
     info = {"controller": "dpmpb", "model": str(model_path), "pb": [float(x) for x in p], "pb_source": source,
             "c_f": control.c_f, "c_l": control.c_l, "c_u": control.c_u}
     return dpmpb_controller_factory(model, p, control), info
+
+
+# ---------------------------------------------------------------- E8: shoes and postures
+
+
+def _key(name: str) -> str:
+    return name.replace("/", "_")
+
+
+def run_shoe_experiment(params: Params, model_path, record_dir, figure_pb, figure_control, metrics_path,
+                        progress: bool = True) -> dict:
+    """E8 emulated: the PB map of the 12 shoe x posture states, online adaptation from
+    Hard-Bare/U's p at the test states, and the two pushes (None vs Proposed)."""
+    import dataclasses
+
+    import numpy as np
+    import torch
+    from sklearn.metrics import silhouette_score
+    from tqdm.auto import tqdm
+
+    from .controller import HoldController
+    from .io import write_json
+    from .metrics import push_metrics
+    from .model import load_model
+    from .plotting import plot_push_comparison, plot_shoe_pb_map, save_figure
+    from .push import push_test
+    from .sim import TENSION
+
+    torch.set_num_threads(1)
+    e = params.shoe_experiment
+    model, extra = load_model(model_path)
+    pb = np.asarray(extra["pb"], dtype=float)
+    names = [f"{b['shoe']}/{_posture_of(params, b)}" for b in extra["body_states"]]
+    shoes = [n.split("/")[0] for n in names]
+    soles = [s.split("-")[0] for s in shoes]  # Hard / Soft
+    metrics = {
+        "silhouette_by_shoe": float(silhouette_score(pb, shoes)) if len(set(shoes)) > 1 else float("nan"),
+        "silhouette_by_sole": float(silhouette_score(pb, soles)) if len(set(soles)) > 1 else float("nan"),
+    }
+    p_start = pb[names.index(e.online_start)]
+    paths, online = {}, {}
+    for i, test in enumerate(tqdm(e.online_tests, desc="online (E8)", disable=not progress)):
+        body = shoe_body_state(params, test)
+        path, _, falls = adapt_online(model, params, body, p_start, run_seed(params.seed, 500, i))
+        paths[test] = path[params.online.n_thre:]
+        end = path[-1]
+        dist = np.linalg.norm(pb - end, axis=1)
+        row = {"nearest_trained_state": names[int(np.argmin(dist))], "dist_to_nearest_trained_pb": float(dist.min()),
+               "falls": falls,
+               "dist_to_shoe": {s: float(dist[[k for k, n in enumerate(shoes) if n == s]].min()) for s in e.train_shoes}}
+        if test in names:
+            j = names.index(test)
+            row["dist_to_matching_trained_pb"] = float(dist[j])
+            row["start_dist_to_matching_trained_pb"] = float(np.linalg.norm(pb[j] - p_start))
+        row["nearest_shoe"] = min(row["dist_to_shoe"], key=row["dist_to_shoe"].get)
+        online[_key(test)] = row
+    metrics["online"] = online
+    records, push_rows = {}, {}
+    for i, (state, force, c_f, c_l, c_u) in enumerate(e.pushes):
+        body = shoe_body_state(params, state)
+        control = dataclasses.replace(params.control, c_f=c_f, c_l=c_l, c_u=c_u)
+        seed = run_seed(params.seed, 600, i)
+        runs = {"none": ("None", HoldController),
+                "proposed": (f"Proposed, trained p, C=({c_f:g}, {c_l:g}, {c_u:g})",
+                             dpmpb_controller_factory(model, pb[names.index(state)], control))}
+        push_rows[_key(state)] = {"force_n": force}
+        for run, (desc, factory) in runs.items():
+            rec = push_test(params, body, factory, force, params.push.trials, params.push.steps, seed)
+            rec.save(Path(record_dir) / f"{_key(state)}_{run}.npz")
+            m = push_metrics(rec, TENSION)
+            push_rows[_key(state)][run] = m
+            records[f"{_key(state)}_{run}"] = (f"{state}, {force:g} N: {desc}", rec)
+    metrics["pushes"] = push_rows
+    write_json(metrics_path, metrics)
+    save_figure(plot_shoe_pb_map(pb, names, paths, seed=params.seed), figure_pb)
+    flat = {k: m for state, row in push_rows.items() for k, m in
+            ((f"{state}_{r}", row[r]) for r in ("none", "proposed"))}
+    save_figure(plot_push_comparison(records, flat, params.robot.control_period_s), figure_control)
+    return metrics
+
+
+def _posture_of(params: Params, body: dict) -> str:
+    for name, (spine, elbow) in params.shoe_experiment.postures.items():
+        if spine == body["spine_pitch_deg"] and elbow == body["elbow_pitch_deg"]:
+            return name
+    return f"spine{body['spine_pitch_deg']:+g}_elbow{body['elbow_pitch_deg']:+g}"

@@ -15,15 +15,29 @@ import numpy as np
 from numba import njit
 
 
-@njit(cache=True)
-def _sigmoid(x):
-    return 0.5 * (1.0 + np.tanh(0.5 * x))
+@njit(cache=True, fastmath=True)
+def _tanh_into(out, x):
+    """out = tanh(x) elementwise, as 1 - 2 / (exp(2x) + 1): about 3x faster than libm tanh
+    here, equal to it within 1e-15 (exp overflowing to inf gives exactly 1)."""
+    flat_out, flat_x = out.reshape(-1), x.reshape(-1)
+    for i in range(flat_x.shape[0]):
+        flat_out[i] = 1.0 - 2.0 / (np.exp(2.0 * flat_x[i]) + 1.0)
+
+
+@njit(cache=True, fastmath=True)
+def _sigmoid_into(out, x):
+    flat_out, flat_x = out.reshape(-1), x.reshape(-1)
+    for i in range(flat_x.shape[0]):
+        flat_out[i] = 1.0 / (1.0 + np.exp(-flat_x[i]))
 
 
 @njit(cache=True)
 def _rollout_kernel(s_n, h0, c0, u_n, p, enc_wt, enc_b, lstm_wt, lstm_b, dec_wt, dec_b,
-                    enc_cache, gate_cache, dec_cache, preds):
-    """Fill preds (B, N, N_s) and the caches for candidates u_n (B, N) from s_n (N_s,)."""
+                    enc_cache, gate_cache, dec_cache, preds, s_seq, teacher):
+    """Fill preds (B, N, N_s) and the caches for candidates u_n (B, N) from s_n (N_s,).
+
+    With ``teacher`` the input state of step k is s_seq[k] (a real trajectory) instead of
+    the previous prediction."""
     b_size, n = u_n.shape
     n_s = s_n.shape[0]
     n_layers, hidden = h0.shape
@@ -41,37 +55,39 @@ def _rollout_kernel(s_n, h0, c0, u_n, p, enc_wt, enc_b, lstm_wt, lstm_b, dec_wt,
     for k in range(n):
         x0 = enc_cache[0][k]
         for b in range(b_size):
-            x0[b, :n_s] = s[b]
+            if teacher:
+                x0[b, :n_s] = s_seq[k]
+            else:
+                x0[b, :n_s] = s[b]
             x0[b, n_s] = u_n[b, k]
             x0[b, n_s + 1:] = p
         x = x0
         for j in range(n_enc):
             y = enc_cache[j + 1][k]
-            y[:] = np.tanh(np.dot(x, enc_wt[j]) + enc_b[j])
+            _tanh_into(y, np.dot(x, enc_wt[j]) + enc_b[j])
             x = y
         for layer in range(n_layers):
-            xh = np.concatenate((x, h[layer]), axis=1)
+            xh = np.empty((b_size, x.shape[1] + hidden))
+            xh[:, :x.shape[1]] = x
+            xh[:, x.shape[1]:] = h[layer]
             a = np.dot(xh, lstm_wt[layer]) + lstm_b[layer]
-            gi = _sigmoid(a[:, :hidden])
-            gf = _sigmoid(a[:, hidden:2 * hidden])
-            gg = np.tanh(a[:, 2 * hidden:3 * hidden])
-            go = _sigmoid(a[:, 3 * hidden:])
-            c_prev = c[layer].copy()
-            c_new = gf * c_prev + gi * gg
-            tc = np.tanh(c_new)
-            h_new = go * tc
-            gate_cache[layer, 0, k] = gi
-            gate_cache[layer, 1, k] = gf
-            gate_cache[layer, 2, k] = gg
-            gate_cache[layer, 3, k] = go
-            gate_cache[layer, 4, k] = c_prev
-            gate_cache[layer, 5, k] = tc
-            c[layer] = c_new
-            h[layer] = h_new
-            x = h_new
+            gi = gate_cache[layer, 0, k]
+            gf = gate_cache[layer, 1, k]
+            gg = gate_cache[layer, 2, k]
+            go = gate_cache[layer, 3, k]
+            tc = gate_cache[layer, 5, k]
+            _sigmoid_into(gi, a[:, :hidden].copy())
+            _sigmoid_into(gf, a[:, hidden:2 * hidden].copy())
+            _tanh_into(gg, a[:, 2 * hidden:3 * hidden].copy())
+            _sigmoid_into(go, a[:, 3 * hidden:].copy())
+            gate_cache[layer, 4, k] = c[layer]
+            c[layer] = gf * c[layer] + gi * gg
+            _tanh_into(tc, c[layer])
+            h[layer] = go * tc
+            x = h[layer]
         for j in range(n_dec - 1):
             y = dec_cache[j][k]
-            y[:] = np.tanh(np.dot(x, dec_wt[j]) + dec_b[j])
+            _tanh_into(y, np.dot(x, dec_wt[j]) + dec_b[j])
             x = y
         out = np.dot(x, dec_wt[n_dec - 1]) + dec_b[n_dec - 1]
         for b in range(b_size):
@@ -81,14 +97,17 @@ def _rollout_kernel(s_n, h0, c0, u_n, p, enc_wt, enc_b, lstm_wt, lstm_b, dec_wt,
 
 
 @njit(cache=True)
-def _vjp_kernel(row, g_pred, enc_w, lstm_w, dec_w, enc_cache, gate_cache, dec_cache):
-    """dL/du (N,) of candidate ``row``, given dL/dpred (N, N_s)."""
+def _vjp_kernel(row, g_pred, enc_w, lstm_w, dec_w, enc_cache, gate_cache, dec_cache, teacher):
+    """(dL/du (N,), dL/dp (N_p,)) of candidate ``row``, given dL/dpred (N, N_s).
+
+    With ``teacher`` (the inputs were real states) no gradient flows into the states."""
     n, n_s = g_pred.shape
     n_layers = gate_cache.shape[0]
     hidden = gate_cache.shape[4]
     n_enc = len(enc_w)
     n_dec = len(dec_w)
     g_u = np.empty(n)
+    g_p = np.zeros(enc_w[0].shape[1] - n_s - 1)
     g_s_in = np.zeros(n_s)
     dh_next = np.zeros((n_layers, hidden))
     dc_next = np.zeros((n_layers, hidden))
@@ -123,8 +142,10 @@ def _vjp_kernel(row, g_pred, enc_w, lstm_w, dec_w, enc_cache, gate_cache, dec_ca
             act = enc_cache[j + 1][k, row]
             g = np.dot(g * (1.0 - act * act), enc_w[j])
         g_u[k] = g[n_s]
-        g_s_in = g[:n_s].copy()
-    return g_u
+        g_p += g[n_s + 1:]
+        if not teacher:
+            g_s_in = g[:n_s].copy()
+    return g_u, g_p
 
 
 class RolloutEngine:
@@ -177,18 +198,38 @@ class RolloutEngine:
         """
         u_n = np.ascontiguousarray(u_n, dtype=np.float64)
         enc_cache, gate_cache, dec_cache, preds = self._buffers_for(*u_n.shape)
-        h, c = _rollout_kernel(np.ascontiguousarray(s_n, dtype=np.float64), np.ascontiguousarray(hidden[0]),
+        s_n = np.ascontiguousarray(s_n, dtype=np.float64)
+        h, c = _rollout_kernel(s_n, np.ascontiguousarray(hidden[0]),
                                np.ascontiguousarray(hidden[1]), u_n, np.ascontiguousarray(p, dtype=np.float64),
                                self.enc_wt, self.enc_b, self.lstm_wt, self.lstm_b, self.dec_wt, self.dec_b,
-                               enc_cache, gate_cache, dec_cache, preds)
-        self.cache = (enc_cache, gate_cache, dec_cache)
+                               enc_cache, gate_cache, dec_cache, preds, s_n[None], False)
+        self.cache = (enc_cache, gate_cache, dec_cache, False)
         return preds, (h, c)
+
+    def sequence(self, s_seq_n, u_n, p, hidden):
+        """Teacher-forced one-step predictions along a real trajectory: s_seq_n (T, N_s), u_n (T,)
+        -> predictions of s_1 .. s_T (T, N_s), and the hidden state after the last step."""
+        s_seq_n = np.ascontiguousarray(s_seq_n, dtype=np.float64)
+        u_n = np.ascontiguousarray(np.reshape(u_n, (1, -1)), dtype=np.float64)
+        enc_cache, gate_cache, dec_cache, preds = self._buffers_for(*u_n.shape)
+        h, c = _rollout_kernel(s_seq_n[0], np.ascontiguousarray(hidden[0]), np.ascontiguousarray(hidden[1]), u_n,
+                               np.ascontiguousarray(p, dtype=np.float64), self.enc_wt, self.enc_b, self.lstm_wt,
+                               self.lstm_b, self.dec_wt, self.dec_b, enc_cache, gate_cache, dec_cache, preds,
+                               s_seq_n, True)
+        self.cache = (enc_cache, gate_cache, dec_cache, True)
+        return preds[0], (h, c)
+
+    def vjp_pb(self, g_pred):
+        """dL/dp (N_p,) of the last :meth:`sequence` (or of row 0 of the last rollout), given dL/dpred."""
+        enc_cache, gate_cache, dec_cache, teacher = self.cache
+        return _vjp_kernel(0, np.ascontiguousarray(g_pred, dtype=np.float64), self.enc_w, self.lstm_w, self.dec_w,
+                           enc_cache, gate_cache, dec_cache, teacher)[1]
 
     def vjp(self, row: int, g_pred):
         """dL/du_n (N,) of candidate ``row`` of the last :meth:`rollout`, given dL/dpred (N, N_s)."""
-        enc_cache, gate_cache, dec_cache = self.cache
+        enc_cache, gate_cache, dec_cache, teacher = self.cache
         return _vjp_kernel(row, np.ascontiguousarray(g_pred, dtype=np.float64), self.enc_w, self.lstm_w, self.dec_w,
-                           enc_cache, gate_cache, dec_cache)
+                           enc_cache, gate_cache, dec_cache, teacher)[0]
 
     def step(self, s_n, u_n: float, p, hidden):
         """One step (s_n, u_n) -> (s_n next (N_s,), hidden), e.g. to carry the LSTM state along a real trajectory."""

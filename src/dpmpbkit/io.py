@@ -45,3 +45,14 @@ def write_npz(path: str | Path, arrays: dict) -> None:
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+def read_npz(path: str | Path, what: str, stage: str) -> dict:
+    """All arrays of an .npz, or a clear error naming the DVC stage that makes it."""
+    import numpy as np
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{what} {path} does not exist; run the {stage} stage first (dvc repro {stage})")
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}

@@ -6,7 +6,8 @@ been obtained; the buffer keeps at most ``n_max`` samples (the oldest are droppe
 new sample then triggers ``n_epoch`` passes over the buffer in batches of ``n_batch``.
 
 The buffer is one contiguous trajectory, so the loss is the teacher-forced next-state
-MSE along it, with the LSTM started from zero at the buffer's oldest sample.
+MSE along it (normalised units), with the LSTM started from zero at the buffer's oldest
+sample.
 """
 
 from __future__ import annotations
@@ -14,21 +15,29 @@ from __future__ import annotations
 from collections import deque
 
 import numpy as np
-import torch
 
 from .config import OnlineParams
 
 
 class OnlinePBAdapter:
-    """Adapts p of any model that has ``predict_sequence(s_seq, u_seq, p)`` and normalisation."""
+    """Adapts p of any model that has ``forward_normalised(s_n, u_n, p)`` and its normalisation.
+
+    Models that also offer ``rollout_engine()`` (DPMPB) are run through its compiled
+    teacher-forced pass and hand-written dL/dp; others through PyTorch autograd. Both
+    apply the same update (PyTorch's SGD with momentum, no dampening). The model's
+    weights are never touched.
+    """
 
     def __init__(self, model, p0, params: OnlineParams):
         self.model = model
         self.params = params
-        for w in model.parameters():
-            w.requires_grad_(False)
-        self.p = torch.tensor(np.asarray(p0, dtype=np.float32).reshape(1, -1), requires_grad=True)
-        self.optimizer = torch.optim.SGD([self.p], lr=params.learning_rate, momentum=params.momentum)
+        self.s_mean = model.s_mean.detach().double().numpy()
+        self.s_std = model.s_std.detach().double().numpy()
+        self.u_mean = model.u_mean.detach().double().numpy()
+        self.u_std = model.u_std.detach().double().numpy()
+        self.engine = model.rollout_engine() if hasattr(model, "rollout_engine") else None
+        self._p = np.asarray(p0, dtype=np.float64).reshape(-1).copy()
+        self._momentum = None
         self.buffer: deque = deque(maxlen=params.n_max)
         self.n_data = 0  # N^online_data, samples obtained so far
         self.updates = 0
@@ -37,39 +46,67 @@ class OnlinePBAdapter:
     @property
     def pb(self) -> np.ndarray:
         """The current parametric bias p."""
-        return self.p.detach().numpy()[0].copy()
+        return self._p.copy()
+
+    def set_pb(self, p) -> None:
+        """Set p (keeps the momentum)."""
+        self._p = np.asarray(p, dtype=np.float64).reshape(-1).copy()
 
     def reset_buffer(self) -> None:
         """Forget the buffer (after a reset of the robot no transition may cross it)."""
         self.buffer.clear()
 
+    def _arrays(self):
+        s = (np.array([d[0] for d in self.buffer]) - self.s_mean) / self.s_std
+        u = (np.array([d[1] for d in self.buffer]) - self.u_mean) / self.u_std
+        return s, u
+
+    def _loss_and_grad(self, start: int = 0, stop: int | None = None, grad: bool = True):
+        """Teacher-forced MSE on transitions [start, stop) of the buffer, and dMSE/dp."""
+        s, u = self._arrays()
+        if self.engine is not None:
+            preds, _ = self.engine.sequence(s[:-1], u[:-1, 0], self._p, self.engine.initial_hidden())
+            err = preds - s[1:]
+            sel = err[start:stop]
+            loss = float(np.mean(sel * sel))
+            if not grad:
+                return loss, None
+            g_pred = np.zeros_like(err)
+            g_pred[start:stop] = 2.0 * sel / sel.size
+            return loss, self.engine.vjp_pb(g_pred)
+        import torch
+
+        p = torch.tensor(self._p[None], dtype=self.model.s_mean.dtype, requires_grad=grad)
+        s_t = torch.as_tensor(s, dtype=p.dtype)[None]
+        u_t = torch.as_tensor(u, dtype=p.dtype)[None]
+        with torch.set_grad_enabled(grad):
+            pred, _ = self.model.forward_normalised(s_t[:, :-1], u_t[:, :-1], p)
+            loss = ((pred - s_t[:, 1:]) ** 2)[:, start:stop].mean()
+        if not grad:
+            return float(loss), None
+        (g,) = torch.autograd.grad(loss, p)
+        return float(loss.detach()), g.double().numpy()[0]
+
     def buffer_loss(self) -> float:
         """Prediction loss on the buffer at the current p (normalised units)."""
-        with torch.no_grad():
-            return self._loss().item()
-
-    def _loss(self, start: int = 0, stop: int | None = None):
-        data = list(self.buffer)
-        s = torch.as_tensor(np.array([d[0] for d in data]), dtype=torch.float32)[None]
-        u = torch.as_tensor(np.array([d[1] for d in data]), dtype=torch.float32)[None]
-        m = self.model
-        pred, _ = m.forward_normalised(m.normalise_s(s[:, :-1]), m.normalise_u(u[:, :-1]), self.p)
-        err = (pred - m.normalise_s(s[:, 1:])) ** 2
-        return err[:, start:stop].mean()
+        return self._loss_and_grad(grad=False)[0]
 
     def observe(self, s, u) -> bool:
         """Add the sample (s_t, u_t); update p if the buffer is past N_thre. Returns True if updated."""
-        self.buffer.append((np.asarray(s, dtype=np.float32), np.atleast_1d(np.asarray(u, dtype=np.float32))))
+        self.buffer.append((np.asarray(s, dtype=np.float64), np.atleast_1d(np.asarray(u, dtype=np.float64))))
         self.n_data += 1
         n_transitions = len(self.buffer) - 1
         if self.n_data <= self.params.n_thre or n_transitions < 1:
             return False
+        lr, mu = self.params.learning_rate, self.params.momentum
         for _ in range(self.params.n_epoch):
             for start in range(0, n_transitions, self.params.n_batch):
-                loss = self._loss(start, start + self.params.n_batch)
-                self.optimizer.zero_grad()
-                loss.backward()
-                self.optimizer.step()
-                self.last_loss = loss.item()
+                loss, g = self._loss_and_grad(start, start + self.params.n_batch)
+                if not np.all(np.isfinite(g)):
+                    raise FloatingPointError(f"online PB update: gradient became {g} at sample {self.n_data}; "
+                                             "lower online.learning_rate")
+                self._momentum = g.copy() if self._momentum is None else mu * self._momentum + g
+                self._p = self._p - lr * self._momentum
+                self.last_loss = loss
         self.updates += 1
         return True

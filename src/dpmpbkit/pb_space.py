@@ -66,7 +66,9 @@ class AffineStateReadout:
         states = np.asarray(states, dtype=float)
         design = np.hstack([pb, np.ones((len(pb), 1))])
         self.coef, *_ = np.linalg.lstsq(design, states, rcond=None)
-        self.fit_error = float(np.sqrt(np.mean(np.sum((design @ self.coef - states) ** 2, axis=1))))
+        residual = design @ self.coef - states
+        self.fit_error = float(np.sqrt(np.mean(np.sum(residual**2, axis=1))))
+        self.fit_error_per_coordinate = np.sqrt(np.mean(residual**2, axis=0))
 
     def __call__(self, p: np.ndarray) -> np.ndarray:
         p = np.atleast_2d(np.asarray(p, dtype=float))

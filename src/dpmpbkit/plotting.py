@@ -183,3 +183,39 @@ def plot_push_comparison(records: dict, metrics: dict, control_period_s: float, 
                 axes[r, c].set_xlabel("time after push start [s]")
                 axes[r, c].tick_params(labelbottom=True)
     return fig
+
+
+POSTURE_MARKERS = {"M": "v", "Z": "o", "P": "^", "U": "s"}
+
+
+def plot_shoe_pb_map(pb: np.ndarray, names: list[str], paths: dict, seed: int = 0):
+    """Fig. "act-pb": PCA of the trained PBs of the shoe x posture states, coloured by shoe,
+    marked by posture, with the online paths of p (circle: start, star: end)."""
+    from .pb_space import pb_pca
+
+    proj = pb_pca(pb, seed=seed)
+    xy = proj(pb)
+    shoes = sorted({n.split("/")[0] for n in names})
+    colors = {s: f"C{i}" for i, s in enumerate(shoes)}
+    fig, ax = plt.subplots(figsize=(7.5, 6.2), layout="constrained")
+    for (x, y), name in zip(xy, names):
+        shoe, posture = name.split("/")
+        ax.scatter(x, y, s=90, color=colors[shoe], marker=POSTURE_MARKERS.get(posture, "D"), edgecolor="k", zorder=3)
+        ax.annotate(name, (x, y), textcoords="offset points", xytext=(6, 4), fontsize=7)
+    for s in shoes:
+        ax.scatter([], [], color=colors[s], marker="o", edgecolor="k", label=s)
+    for posture, marker in POSTURE_MARKERS.items():
+        ax.scatter([], [], color="0.8", marker=marker, edgecolor="k", label=f"posture {posture}")
+    for k, (test, path) in enumerate(paths.items()):
+        t = proj(path)
+        color = f"C{k + 4}"
+        ax.plot(t[:, 0], t[:, 1], "-", color=color, lw=1.5, zorder=4, label=f"online at {test}")
+        ax.plot(t[0, 0], t[0, 1], "o", color=color, mfc="white", zorder=5)
+        ax.plot(t[-1, 0], t[-1, 1], "*", color=color, ms=13, mec="k", zorder=5)
+    ev = proj.explained_variance_ratio
+    ax.set_xlabel(f"PC1 ({ev[0] * 100:.0f} %)")
+    ax.set_ylabel(f"PC2 ({ev[1] * 100:.0f} %)" if len(ev) > 1 else "PC2")
+    ax.set_title("PB of the shoe x posture states (E8, emulated in simulation)", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    return fig

@@ -50,11 +50,10 @@ class PushRecord:
 
     @classmethod
     def load(cls, path: str | Path) -> "PushRecord":
-        path = Path(path)
-        if not path.exists():
-            raise FileNotFoundError(f"push record {path} does not exist; run the push stage first (dvc repro push)")
-        with np.load(path) as z:
-            return cls(z["s"], z["u"], z["z_offset"], z["fall_step"], z["push_delay_s"])
+        from .io import read_npz
+
+        z = read_npz(path, "push record", "push")
+        return cls(z["s"], z["u"], z["z_offset"], z["fall_step"], z["push_delay_s"])
 
 
 def push_test(
