@@ -32,7 +32,10 @@ def queue_seeds(seeds: list[int], jobs: int = 1, poll_s: float = 20.0, timeout_s
     """Queue and run the pipeline once per seed; returns when the queue is empty."""
     for seed in seeds:
         _dvc("exp", "run", "--queue", "-n", f"seed-{seed}", "-S", f"seed={seed}")
-    _dvc("queue", "start", "-j", str(jobs))
+    # The queue's workers outlive `dvc queue start` and would hold a captured pipe open
+    # until the queue is empty: give them no pipe.
+    subprocess.run([sys.executable, "-m", "dvc", "queue", "start", "-j", str(jobs)], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     start = time.monotonic()
     while True:
         status = _dvc("queue", "status", check=False)
