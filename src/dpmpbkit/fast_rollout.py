@@ -239,3 +239,29 @@ class RolloutEngine:
     def initial_hidden(self):
         z = np.zeros((self.n_layers, self.hidden_units))
         return z, z.copy()
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's disk cache) every kernel for a DPMPB at the configured
+    sizes, so that no notebook or control loop waits on a compile. Returns the seconds taken."""
+    import time
+
+    from .config import ModelParams
+    from .model import DPMPB
+
+    t0 = time.perf_counter()
+    model = DPMPB(26, 1, ModelParams())
+    engine = RolloutEngine(model)
+    rng = np.random.default_rng(0)
+    hidden = engine.initial_hidden()
+    p = np.zeros(model.n_pb)
+    for batch in (1, 9):
+        preds, _ = engine.rollout(rng.normal(size=26), hidden, rng.normal(size=(batch, 6)), p)
+        engine.vjp(0, np.ones_like(preds[0]))
+    preds, _ = engine.sequence(rng.normal(size=(5, 26)), rng.normal(size=5), p, hidden)
+    engine.vjp_pb(np.ones_like(preds))
+    return time.perf_counter() - t0
+
+
+if __name__ == "__main__":
+    print(f"numba kernels of dpmpbkit.fast_rollout ready in {warm_up():.1f} s")
