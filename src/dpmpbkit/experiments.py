@@ -6,7 +6,7 @@ from pathlib import Path
 
 from .collection import Dataset, collect, sim_body_states
 from .config import COLLECTION_METHODS, Params
-from .io import write_json, write_npz
+from .io import write_csv, write_json, write_npz
 from .metrics import collect_metrics
 
 
@@ -125,28 +125,8 @@ def run_training(params: Params, run: str, data_path, model_path, curve_path, pr
         "evaluation": evaluation,
     }  # no wall times in the file: the same params give the same bytes
     save_model(result.model, model_path, extra)
-    _write_csv(curve_path, result.curve)
+    write_csv(curve_path, result.curve)
     return {**evaluation, "train_seconds": train_s, "pb": result.pb}
-
-
-def _write_csv(path, rows: list[dict]) -> None:
-    import csv
-    import os
-    import tempfile
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".csv.tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            writer.writeheader()
-            for row in rows:
-                writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 # ---------------------------------------------------------------- E3: the PB map
@@ -354,12 +334,13 @@ def push_runs(params: Params, model_dir, progress: bool = True) -> dict:
     runs["pd_tuned"] = (f"tuned PD K_P={tuned['kp']:g}, K_D={tuned['kd']:g}",
                         lambda: PDController(tuned["kp"], tuned["kd"], period))
     derived = {"pd_tuned": tuned, "wrong_pb": {}}
+    trained = {method: load_trained(model_dir, method) for method in {*params.collect.methods, "proposed"}}
     for method in params.collect.methods:
-        model, pb, grid, _ = load_trained(model_dir, method)
+        model, pb, grid, _ = trained[method]
         p = trained_pb_of(pb, grid, push.body_state_deg)
         runs[method] = (f"{method} model, p of {tuple(push.body_state_deg)}",
                         dpmpb_controller_factory(model, p, params.control))
-    model, pb, grid, _ = load_trained(model_dir, "proposed")
+    model, pb, grid, _ = trained["proposed"]
     for i, (spine, offset) in enumerate(push.wrong_pb_states_deg):
         wrong_body = BodyState(spine, offset, 0.0, params.collect.shoe)
         path, _, _ = adapt_online(model, params, wrong_body, np.zeros(pb.shape[1]), run_seed(params.seed, 310, i))
@@ -380,7 +361,6 @@ def run_push(params: Params, model_dir, record_dir, figure_paths: dict, metrics_
     """E5-E7: every controller on the same seeded push trials; raw records, three figures, metrics."""
     from tqdm.auto import tqdm
 
-    from .io import write_json
     from .metrics import push_metrics
     from .plotting import plot_push_comparison, save_figure
     from .push import push_test
@@ -470,7 +450,6 @@ def run_shoe_experiment(params: Params, model_path, record_dir, figure_pb, figur
     from tqdm.auto import tqdm
 
     from .controller import HoldController
-    from .io import write_json
     from .metrics import push_metrics
     from .model import load_model
     from .plotting import plot_push_comparison, plot_shoe_pb_map, save_figure

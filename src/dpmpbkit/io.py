@@ -8,19 +8,41 @@ import tempfile
 from pathlib import Path
 
 
-def write_json(path: str | Path, obj) -> None:
-    """Write ``obj`` as indented JSON to ``path`` atomically."""
+def _write_atomically(path: str | Path, write, binary: bool = False) -> None:
+    """Call ``write(file)`` on a temporary file beside ``path``, then move it into place."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".json.tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=path.suffix + ".tmp")
     try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(obj, fh, indent=2, sort_keys=True)
-            fh.write("\n")
+        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
+            write(fh)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+def write_json(path: str | Path, obj) -> None:
+    """Write ``obj`` as indented JSON to ``path`` atomically."""
+
+    def write(fh):
+        json.dump(obj, fh, indent=2, sort_keys=True)
+        fh.write("\n")
+
+    _write_atomically(path, write)
+
+
+def write_csv(path: str | Path, rows: list[dict]) -> None:
+    """Write rows (dicts with the same keys) as CSV atomically; floats with 6 significant digits."""
+    import csv
+
+    def write(fh):
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+
+    _write_atomically(path, write)
 
 
 def read_json(path: str | Path):
@@ -34,17 +56,7 @@ def write_npz(path: str | Path, arrays: dict) -> None:
     """Write arrays as .npz atomically; equal arrays give equal bytes (no timestamps inside)."""
     import numpy as np
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
-    os.close(fd)
-    try:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    _write_atomically(path, lambda fh: np.savez(fh, **arrays), binary=True)
 
 
 def read_npz(path: str | Path, what: str, stage: str) -> dict:
