@@ -109,7 +109,7 @@ def test_compiled_online_update_equals_the_autograd_one(trained):
     for st, ut in zip(s, u):
         fast.observe(st, ut)
         slow.observe(st, ut)
-        assert np.allclose(fast.pb, slow.pb, rtol=1e-9, atol=1e-12)
+        assert np.allclose(fast.pb, slow.pb, rtol=1e-5, atol=1e-8)  # the compiled pass is float32
     assert fast.updates == 20 and np.linalg.norm(fast.pb) > 0
 
 

@@ -1,12 +1,27 @@
-"""DPMPB's open-loop rollout and its vector-Jacobian product for u, compiled with numba.
+"""DPMPB's open-loop rollout and its vector-Jacobian products, compiled with numba.
 
-What a controller needs from the model, and nothing more: predictions of N steps for a
-batch of candidate control sequences from one state, and dL/du_seq given
-dL/dpredictions, by a hand-written backward pass (no weight gradients, no autograd
-graph, no Python in the loop). Everything is in the model's normalised units and in
-float64; it computes the same function as :meth:`dpmpbkit.model.DPMPB.rollout` (tested
-against autograd). The first call compiles the kernels (a few seconds; cached on disk
-next to this file afterwards).
+What a controller or an online adapter needs from the model, and nothing more:
+predictions of N steps for a batch of candidate control sequences from one state, and
+dL/du_seq given dL/dpredictions (a hand-written backward pass: no weight gradients, no
+autograd graph, no Python in the loop); and teacher-forced predictions along a real
+trajectory with dL/dp. It computes the same function as :meth:`dpmpbkit.model.DPMPB.rollout`
+(tested against autograd), in the model's normalised units.
+
+Why it is fast (each measured by ``python -m dpmpbkit.bench control``; see README):
+
+* float32, like the model itself: twice the numbers per AVX register of float64;
+* every layer's units padded to a multiple of 8 with zero weights (exact: a padded unit
+  stays 0), so every product is a whole number of registers wide;
+* one hand-written matrix product (:func:`_accumulate`) that reuses each weight it loads
+  for 3 rows (candidates) x 4 inputs, instead of BLAS, which is slow for 9-row products;
+* tanh and the sigmoid as one rational function (:func:`_tanh`) that the compiler
+  vectorises, instead of a libm call per number;
+* teacher-forced passes (online PB update) run each feed-forward layer over the whole
+  trajectory as one product; only the LSTM's recurrent part steps in time.
+
+The first call compiles the kernels (about 20 s); they are cached on disk next to this
+file, so later processes load them in well under a second (``python -m dpmpbkit compile``
+compiles them, and the controller's, ahead, as ``make`` does).
 """
 
 from __future__ import annotations
@@ -14,142 +29,330 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+F32 = np.float32
 
-@njit(cache=True, fastmath=True)
-def _tanh_into(out, x):
-    """out = tanh(x) elementwise, as 1 - 2 / (exp(2x) + 1): about 3x faster than libm tanh
-    here, equal to it within 1e-15 (exp overflowing to inf gives exactly 1)."""
-    flat_out, flat_x = out.reshape(-1), x.reshape(-1)
-    for i in range(flat_x.shape[0]):
-        flat_out[i] = 1.0 - 2.0 / (np.exp(2.0 * flat_x[i]) + 1.0)
+# tanh(x) = x P(x^2) / Q(x^2) on |x| <= 9 (tanh(+-9) is 1 in float32), P of degree 6 and Q
+# of degree 3 in x^2. Fitted by us for minimal relative error (Loeb's iteration with
+# Lawson's reweighting on 40 000 Chebyshev points; max relative error 6.6e-9 in exact
+# arithmetic, 3.5e-7 absolute when evaluated in float32; tests/test_model.py checks it).
+_TANH_CLAMP = F32(9.0)
+_P0, _P1, _P2, _P3, _P4, _P5, _P6 = (F32(c) for c in (
+    0.999999993397347, 0.13084014150544315, 0.003103960713577982, 1.1154354590870914e-05,
+    -2.022540812636083e-08, 5.278032311062789e-11, -8.488913399455543e-14))
+_Q0, _Q1, _Q2, _Q3 = (F32(c) for c in (1.0, 0.46417341255551864, 0.02449519637988955, 0.0002546151731012692))
+_HALF, _ONE = F32(0.5), F32(1.0)
+
+LANES = 8  # float32 numbers per AVX register: every width is padded to a multiple of this
 
 
-@njit(cache=True, fastmath=True)
-def _sigmoid_into(out, x):
-    flat_out, flat_x = out.reshape(-1), x.reshape(-1)
-    for i in range(flat_x.shape[0]):
-        flat_out[i] = 1.0 / (1.0 + np.exp(-flat_x[i]))
+def padded(n: int) -> int:
+    """n rounded up to a whole number of registers."""
+    return -(-n // LANES) * LANES
 
 
-@njit(cache=True)
-def _rollout_kernel(s_n, h0, c0, u_n, p, enc_wt, enc_b, lstm_wt, lstm_b, dec_wt, dec_b,
-                    enc_cache, gate_cache, dec_cache, preds, s_seq, teacher):
-    """Fill preds (B, N, N_s) and the caches for candidates u_n (B, N) from s_n (N_s,).
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _tanh(x):
+    x = min(max(x, -_TANH_CLAMP), _TANH_CLAMP)
+    t = x * x
+    p = ((((((_P6 * t + _P5) * t + _P4) * t + _P3) * t + _P2) * t + _P1) * t + _P0)
+    q = ((_Q3 * t + _Q2) * t + _Q1) * t + _Q0
+    return x * p / q
 
-    With ``teacher`` the input state of step k is s_seq[k] (a real trajectory) instead of
-    the previous prediction."""
+
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _sigmoid(x):
+    return _HALF + _HALF * _tanh(_HALF * x)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def tanh32(x):
+    """The kernels' tanh, elementwise, on a float32 array (to test its accuracy)."""
+    out = np.empty_like(x)
+    for i in range(x.shape[0]):
+        out[i] = _tanh(x[i])
+    return out
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _accumulate(x, w, y):
+    """y += x @ w for x (R, n_in), w (n_in, n_out), y (R, n_out); n_in a multiple of 4.
+
+    Rows go in threes and inputs in fours, so each weight loaded serves 12 products and
+    each y loaded 12 additions; the loop over outputs is what the compiler vectorises.
+    """
+    n_rows, n_in = x.shape
+    n_out = w.shape[1]
+    r = 0
+    while r + 3 <= n_rows:
+        for i in range(0, n_in, 4):
+            a0, a1, a2, a3 = x[r, i], x[r, i + 1], x[r, i + 2], x[r, i + 3]
+            b0, b1, b2, b3 = x[r + 1, i], x[r + 1, i + 1], x[r + 1, i + 2], x[r + 1, i + 3]
+            c0, c1, c2, c3 = x[r + 2, i], x[r + 2, i + 1], x[r + 2, i + 2], x[r + 2, i + 3]
+            for j in range(n_out):
+                w0, w1, w2, w3 = w[i, j], w[i + 1, j], w[i + 2, j], w[i + 3, j]
+                y[r, j] += a0 * w0 + a1 * w1 + a2 * w2 + a3 * w3
+                y[r + 1, j] += b0 * w0 + b1 * w1 + b2 * w2 + b3 * w3
+                y[r + 2, j] += c0 * w0 + c1 * w1 + c2 * w2 + c3 * w3
+        r += 3
+    while r < n_rows:
+        for i in range(0, n_in, 4):
+            a0, a1, a2, a3 = x[r, i], x[r, i + 1], x[r, i + 2], x[r, i + 3]
+            for j in range(n_out):
+                y[r, j] += a0 * w[i, j] + a1 * w[i + 1, j] + a2 * w[i + 2, j] + a3 * w[i + 3, j]
+        r += 1
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _dense(x, w, b, y, activate):
+    """y = tanh(x @ w + b) (or without tanh)."""
+    for r in range(y.shape[0]):
+        y[r] = b
+    _accumulate(x, w, y)
+    if activate:
+        for r in range(y.shape[0]):
+            for j in range(y.shape[1]):
+                y[r, j] = _tanh(y[r, j])
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _back_dense(g, w_t, act, activated, out):
+    """out = (g * (1 - act^2)) @ w^T, the gradient at a tanh layer's input (not ``activated``:
+    a linear layer, g @ w^T; g is overwritten)."""
+    if activated:
+        for r in range(g.shape[0]):
+            for j in range(g.shape[1]):
+                g[r, j] *= _ONE - act[r, j] * act[r, j]
+    out[:] = 0
+    _accumulate(g, w_t, out)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _lstm_gates(a, c, gates, k, hidden):
+    """From pre-activations a (R, 4H) and cell c (R, H): fill gates[:, k] = (i, f, g, o, c_prev,
+    tanh c) and update c in place; returns nothing (h = o * tanh c is gates[3] * gates[5])."""
+    for r in range(a.shape[0]):
+        for j in range(hidden):
+            gi = _sigmoid(a[r, j])
+            gf = _sigmoid(a[r, hidden + j])
+            gg = _tanh(a[r, 2 * hidden + j])
+            go = _sigmoid(a[r, 3 * hidden + j])
+            c_prev = c[r, j]
+            c_new = gf * c_prev + gi * gg
+            gates[0, k, r, j] = gi
+            gates[1, k, r, j] = gf
+            gates[2, k, r, j] = gg
+            gates[3, k, r, j] = go
+            gates[4, k, r, j] = c_prev
+            gates[5, k, r, j] = _tanh(c_new)
+            c[r, j] = c_new
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _back_lstm_gates(dh, dc, gates, k, row, da):
+    """One LSTM cell backward for one row: from dL/dh and dL/dc (H,) after step k, fill
+    da (1, 4H) = dL/d(pre-activations) and leave dL/dc_prev in dc."""
+    hidden = dh.shape[0]
+    for j in range(hidden):
+        gi, gf, gg = gates[0, k, row, j], gates[1, k, row, j], gates[2, k, row, j]
+        go, c_prev, tc = gates[3, k, row, j], gates[4, k, row, j], gates[5, k, row, j]
+        dcj = dh[j] * go * (_ONE - tc * tc) + dc[j]
+        da[0, j] = dcj * gg * gi * (_ONE - gi)
+        da[0, hidden + j] = dcj * c_prev * gf * (_ONE - gf)
+        da[0, 2 * hidden + j] = dcj * gi * (_ONE - gg * gg)
+        da[0, 3 * hidden + j] = dh[j] * tc * go * (_ONE - go)
+        dc[j] = dcj * gf
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _rollout_kernel(s_n, h0, c0, u_n, p, n_state, enc_w, enc_b, lstm_w, lstm_b, dec_w, dec_b,
+                    enc_cache, lstm_in, gate_cache, dec_cache, preds):
+    """Open loop from s_n (N_s,) for candidates u_n (B, N): fill preds (B, N, padded N_s) and
+    the caches the backward pass needs; returns (h, c) after the last step, each (layers, B, H)."""
     b_size, n = u_n.shape
-    n_s = s_n.shape[0]
     n_layers, hidden = h0.shape
-    h = np.empty((n_layers, b_size, hidden))
-    c = np.empty((n_layers, b_size, hidden))
+    n_pb = p.shape[0]
+    h = np.empty((n_layers, b_size, hidden), dtype=np.float32)
+    c = np.empty((n_layers, b_size, hidden), dtype=np.float32)
     for layer in range(n_layers):
         for b in range(b_size):
             h[layer, b] = h0[layer]
             c[layer, b] = c0[layer]
-    s = np.empty((b_size, n_s))
-    for b in range(b_size):
-        s[b] = s_n
-    n_enc = len(enc_wt)
-    n_dec = len(dec_wt)
+    n_enc, n_dec = len(enc_w), len(dec_w)
+    a = np.empty((b_size, 4 * hidden), dtype=np.float32)
+    out = np.empty((b_size, preds.shape[2]), dtype=np.float32)
     for k in range(n):
         x0 = enc_cache[0][k]
+        x0[:] = 0
         for b in range(b_size):
-            if teacher:
-                x0[b, :n_s] = s_seq[k]
-            else:
-                x0[b, :n_s] = s[b]
-            x0[b, n_s] = u_n[b, k]
-            x0[b, n_s + 1:] = p
-        x = x0
+            src = s_n if k == 0 else preds[b, k - 1]
+            for j in range(n_state):
+                x0[b, j] = src[j]
+            x0[b, n_state] = u_n[b, k]
+            for j in range(n_pb):
+                x0[b, n_state + 1 + j] = p[j]
         for j in range(n_enc):
-            y = enc_cache[j + 1][k]
-            _tanh_into(y, np.dot(x, enc_wt[j]) + enc_b[j])
-            x = y
+            _dense(enc_cache[j][k], enc_w[j], enc_b[j], enc_cache[j + 1][k], True)
+        x = enc_cache[n_enc][k]
         for layer in range(n_layers):
-            xh = np.empty((b_size, x.shape[1] + hidden))
-            xh[:, :x.shape[1]] = x
-            xh[:, x.shape[1]:] = h[layer]
-            a = np.dot(xh, lstm_wt[layer]) + lstm_b[layer]
-            gi = gate_cache[layer, 0, k]
-            gf = gate_cache[layer, 1, k]
-            gg = gate_cache[layer, 2, k]
-            go = gate_cache[layer, 3, k]
-            tc = gate_cache[layer, 5, k]
-            _sigmoid_into(gi, a[:, :hidden].copy())
-            _sigmoid_into(gf, a[:, hidden:2 * hidden].copy())
-            _tanh_into(gg, a[:, 2 * hidden:3 * hidden].copy())
-            _sigmoid_into(go, a[:, 3 * hidden:].copy())
-            gate_cache[layer, 4, k] = c[layer]
-            c[layer] = gf * c[layer] + gi * gg
-            _tanh_into(tc, c[layer])
-            h[layer] = go * tc
+            xh = lstm_in[layer][k]
+            n_in = x.shape[1]
+            for b in range(b_size):
+                for j in range(n_in):
+                    xh[b, j] = x[b, j]
+                for j in range(hidden):
+                    xh[b, n_in + j] = h[layer, b, j]
+            _dense(xh, lstm_w[layer], lstm_b[layer], a, False)
+            _lstm_gates(a, c[layer], gate_cache[layer], k, hidden)
+            for b in range(b_size):
+                for j in range(hidden):
+                    h[layer, b, j] = gate_cache[layer, 3, k, b, j] * gate_cache[layer, 5, k, b, j]
             x = h[layer]
+        dec_cache[0][k][:] = x
         for j in range(n_dec - 1):
-            y = dec_cache[j][k]
-            _tanh_into(y, np.dot(x, dec_wt[j]) + dec_b[j])
-            x = y
-        out = np.dot(x, dec_wt[n_dec - 1]) + dec_b[n_dec - 1]
+            _dense(dec_cache[j][k], dec_w[j], dec_b[j], dec_cache[j + 1][k], True)
+        _dense(dec_cache[n_dec - 1][k], dec_w[n_dec - 1], dec_b[n_dec - 1], out, False)
         for b in range(b_size):
             preds[b, k] = out[b]
-            s[b] = out[b]
     return h, c
 
 
-@njit(cache=True)
-def _vjp_kernel(row, g_pred, enc_w, lstm_w, dec_w, enc_cache, gate_cache, dec_cache, teacher):
-    """(dL/du (N,), dL/dp (N_p,)) of candidate ``row``, given dL/dpred (N, N_s).
-
-    With ``teacher`` (the inputs were real states) no gradient flows into the states."""
-    n, n_s = g_pred.shape
-    n_layers = gate_cache.shape[0]
-    hidden = gate_cache.shape[4]
-    n_enc = len(enc_w)
-    n_dec = len(dec_w)
-    g_u = np.empty(n)
-    g_p = np.zeros(enc_w[0].shape[1] - n_s - 1)
-    g_s_in = np.zeros(n_s)
-    dh_next = np.zeros((n_layers, hidden))
-    dc_next = np.zeros((n_layers, hidden))
-    da = np.empty(4 * hidden)
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _rollout_vjp_kernel(row, g_pred, n_state, n_pb, enc_wt, lstm_wt, dec_wt, enc_cache, gate_cache, dec_cache):
+    """dL/du (N,) of candidate ``row`` of the last rollout, given dL/dpred (N, padded N_s)."""
+    n = g_pred.shape[0]
+    n_layers, hidden = gate_cache.shape[0], gate_cache.shape[4]
+    n_enc, n_dec = len(enc_wt), len(dec_wt)
+    g_u = np.empty(n, dtype=np.float32)
+    g_p = np.zeros(n_pb, dtype=np.float32)
+    g_s_in = np.zeros(g_pred.shape[1], dtype=np.float32)
+    dh_next = np.zeros((n_layers, hidden), dtype=np.float32)
+    dc = np.zeros((n_layers, hidden), dtype=np.float32)
+    da = np.empty((1, 4 * hidden), dtype=np.float32)
     for k in range(n - 1, -1, -1):
-        g = g_pred[k] + g_s_in
-        g = np.dot(g, dec_w[n_dec - 1])
-        for j in range(n_dec - 2, -1, -1):
-            act = dec_cache[j][k, row]
-            g = np.dot(g * (1.0 - act * act), dec_w[j])
-        dh = g
+        g = np.empty((1, g_pred.shape[1]), dtype=np.float32)
+        g[0] = g_pred[k] + g_s_in
+        for j in range(n_dec - 1, -1, -1):
+            out = np.empty((1, dec_wt[j].shape[1]), dtype=np.float32)
+            _back_dense(g, dec_wt[j], dec_cache[min(j + 1, n_dec - 1)][k][row:row + 1], j < n_dec - 1, out)
+            g = out
+        dh = g[0]
         for layer in range(n_layers - 1, -1, -1):
-            gi = gate_cache[layer, 0, k, row]
-            gf = gate_cache[layer, 1, k, row]
-            gg = gate_cache[layer, 2, k, row]
-            go = gate_cache[layer, 3, k, row]
-            c_prev = gate_cache[layer, 4, k, row]
-            tc = gate_cache[layer, 5, k, row]
-            dh = dh + dh_next[layer]
-            dc = dh * go * (1.0 - tc * tc) + dc_next[layer]
-            da[:hidden] = dc * gg * gi * (1.0 - gi)
-            da[hidden:2 * hidden] = dc * c_prev * gf * (1.0 - gf)
-            da[2 * hidden:3 * hidden] = dc * gi * (1.0 - gg * gg)
-            da[3 * hidden:] = dh * tc * go * (1.0 - go)
-            dxh = np.dot(da, lstm_w[layer])
-            dc_next[layer] = dc * gf
-            n_in = dxh.shape[0] - hidden
-            dh_next[layer] = dxh[n_in:]
-            dh = dxh[:n_in].copy()
-        g = dh
+            dh_total = dh + dh_next[layer]
+            _back_lstm_gates(dh_total, dc[layer], gate_cache[layer], k, row, da)
+            dxh = np.zeros((1, lstm_wt[layer].shape[1]), dtype=np.float32)
+            _accumulate(da, lstm_wt[layer], dxh)
+            n_in = dxh.shape[1] - hidden
+            dh_next[layer] = dxh[0, n_in:]
+            dh = dxh[0, :n_in].copy()
+        g = dh.reshape((1, -1))
         for j in range(n_enc - 1, -1, -1):
-            act = enc_cache[j + 1][k, row]
-            g = np.dot(g * (1.0 - act * act), enc_w[j])
-        g_u[k] = g[n_s]
-        g_p += g[n_s + 1:]
-        if not teacher:
-            g_s_in = g[:n_s].copy()
+            out = np.empty((1, enc_wt[j].shape[1]), dtype=np.float32)
+            _back_dense(g, enc_wt[j], enc_cache[j + 1][k][row:row + 1], True, out)
+            g = out
+        g_u[k] = g[0, n_state]
+        for j in range(n_pb):
+            g_p[j] += g[0, n_state + 1 + j]
+        g_s_in[:n_state] = g[0, :n_state]
     return g_u, g_p
 
 
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _sequence_kernel(s_seq, u_seq, p, h0, c0, enc_w, enc_b, lstm_w, lstm_b, dec_w, dec_b,
+                     enc_cache, gate_cache, dec_cache, preds):
+    """Teacher-forced: the input of step k is the real (s_seq[k], u_seq[k]). Every feed-forward
+    layer runs over all T steps as one product; fills preds (T, padded N_s) and the caches."""
+    t_len, n_state = s_seq.shape
+    n_layers, hidden = h0.shape
+    n_pb = p.shape[0]
+    n_enc, n_dec = len(enc_w), len(dec_w)
+    x0 = enc_cache[0]
+    x0[:] = 0
+    for k in range(t_len):
+        for j in range(n_state):
+            x0[k, j] = s_seq[k, j]
+        x0[k, n_state] = u_seq[k]
+        for j in range(n_pb):
+            x0[k, n_state + 1 + j] = p[j]
+    for j in range(n_enc):
+        _dense(enc_cache[j], enc_w[j], enc_b[j], enc_cache[j + 1], True)
+    x = enc_cache[n_enc]
+    h_out = np.empty((n_layers, hidden), dtype=np.float32)
+    c_out = np.empty((n_layers, hidden), dtype=np.float32)
+    for layer in range(n_layers):
+        n_in = x.shape[1]
+        w = lstm_w[layer]
+        a_all = np.empty((t_len, 4 * hidden), dtype=np.float32)
+        _dense(x, w[:n_in], lstm_b[layer], a_all, False)
+        h_seq = np.empty((t_len, hidden), dtype=np.float32)
+        h = h0[layer:layer + 1].copy()
+        c = c0[layer:layer + 1].copy()
+        for k in range(t_len):
+            a = a_all[k:k + 1]
+            _accumulate(h, w[n_in:], a)
+            _lstm_gates(a, c, gate_cache[layer], k, hidden)
+            for j in range(hidden):
+                h[0, j] = gate_cache[layer, 3, k, 0, j] * gate_cache[layer, 5, k, 0, j]
+            h_seq[k] = h[0]
+        h_out[layer] = h[0]
+        c_out[layer] = c[0]
+        x = h_seq
+    dec_cache[0][:] = x
+    for j in range(n_dec - 1):
+        _dense(dec_cache[j], dec_w[j], dec_b[j], dec_cache[j + 1], True)
+    _dense(dec_cache[n_dec - 1], dec_w[n_dec - 1], dec_b[n_dec - 1], preds, False)
+    return h_out, c_out
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def _sequence_vjp_pb_kernel(g_pred, n_state, n_pb, enc_wt, lstm_wih_t, lstm_whh_t, dec_wt, enc_cache, gate_cache,
+                            dec_cache):
+    """dL/dp (N_p,) of the last teacher-forced pass, given dL/dpred (T, padded N_s)."""
+    t_len = g_pred.shape[0]
+    n_layers, hidden = gate_cache.shape[0], gate_cache.shape[4]
+    n_enc, n_dec = len(enc_wt), len(dec_wt)
+    g = g_pred.copy()
+    for j in range(n_dec - 1, -1, -1):
+        out = np.empty((t_len, dec_wt[j].shape[1]), dtype=np.float32)
+        _back_dense(g, dec_wt[j], dec_cache[min(j + 1, n_dec - 1)], j < n_dec - 1, out)
+        g = out
+    da = np.empty((1, 4 * hidden), dtype=np.float32)
+    for layer in range(n_layers - 1, -1, -1):
+        da_all = np.empty((t_len, 4 * hidden), dtype=np.float32)
+        dh_next = np.zeros((1, hidden), dtype=np.float32)
+        dc = np.zeros(hidden, dtype=np.float32)
+        for k in range(t_len - 1, -1, -1):
+            dh = g[k] + dh_next[0]
+            _back_lstm_gates(dh, dc, gate_cache[layer], k, 0, da)
+            da_all[k] = da[0]
+            dh_next[:] = 0
+            _accumulate(da, lstm_whh_t[layer], dh_next)
+        out = np.zeros((t_len, lstm_wih_t[layer].shape[1]), dtype=np.float32)
+        _accumulate(da_all, lstm_wih_t[layer], out)
+        g = out
+    for j in range(n_enc - 1, 0, -1):
+        out = np.empty((t_len, enc_wt[j].shape[1]), dtype=np.float32)
+        _back_dense(g, enc_wt[j], enc_cache[j + 1], True, out)
+        g = out
+    # The first layer: of its input only p's columns are needed (sum over the steps first).
+    act = enc_cache[1]
+    g_pre = np.zeros(g.shape[1])
+    for k in range(t_len):
+        for o in range(g.shape[1]):
+            g_pre[o] += g[k, o] * (_ONE - act[k, o] * act[k, o])
+    g_p = np.zeros(n_pb)
+    w_t = enc_wt[0]
+    for m in range(n_pb):
+        for o in range(g.shape[1]):
+            g_p[m] += g_pre[o] * w_t[o, n_state + 1 + m]
+    return g_p
+
+
 class RolloutEngine:
-    """A compiled copy of a DPMPB's rollout (float64), for candidates of u with N_u = 1."""
+    """A compiled float32 copy of a DPMPB's rollout, for candidates of u with N_u = 1.
+
+    Inputs may be any float arrays (float32 ones are used without a copy); predictions come
+    back in float32, dL/du and dL/dp in float64.
+    """
 
     def __init__(self, model):
         from torch import nn
@@ -158,87 +361,140 @@ class RolloutEngine:
             raise ValueError("the compiled rollout handles N_u = 1 (theta_ref) only")
         sd = {k: v.detach().double().numpy() for k, v in model.state_dict().items()}
         names = {id(m): n for n, m in model.named_modules()}
-
-        def linear(seq):
-            layers = [m for m in seq if isinstance(m, nn.Linear)]
-            w = tuple(np.ascontiguousarray(sd[f"{names[id(m)]}.weight"]) for m in layers)
-            return w, tuple(np.ascontiguousarray(x.T) for x in w), tuple(sd[f"{names[id(m)]}.bias"] for m in layers)
-
-        self.enc_w, self.enc_wt, self.enc_b = linear(model.encoder)
-        self.dec_w, self.dec_wt, self.dec_b = linear(model.decoder)
-        n_layers = model.params.lstm_layers
-        w = tuple(np.ascontiguousarray(np.hstack([sd[f"lstm.weight_ih_l{i}"], sd[f"lstm.weight_hh_l{i}"]]))
-                  for i in range(n_layers))
-        self.lstm_w = w
-        self.lstm_wt = tuple(np.ascontiguousarray(x.T) for x in w)
-        self.lstm_b = tuple(sd[f"lstm.bias_ih_l{i}"] + sd[f"lstm.bias_hh_l{i}"] for i in range(n_layers))
         self.n_state, self.n_pb = model.n_state, model.n_pb
-        self.hidden_units, self.n_layers = model.params.lstm_units, n_layers
-        self._buffers: dict = {}
-        self.cache = None
+        self.hidden_units, self.n_layers = model.params.lstm_units, model.params.lstm_layers
+        hid = padded(self.hidden_units)
+        self.padded_hidden = hid
 
-    def _buffers_for(self, b: int, n: int):
-        key = (b, n)
+        def block(w, rows, cols):
+            out = np.zeros((rows, cols), dtype=np.float32)
+            out[:w.shape[0], :w.shape[1]] = w
+            return out
+
+        def vector(b, n):
+            out = np.zeros(n, dtype=np.float32)
+            out[:b.shape[0]] = b
+            return out
+
+        def linear(seq, n_in):
+            weights, biases = [], []
+            for m in (m for m in seq if isinstance(m, nn.Linear)):
+                w = sd[f"{names[id(m)]}.weight"].T  # (in, out)
+                n_out = padded(w.shape[1])
+                weights.append(block(w, n_in, n_out))
+                biases.append(vector(sd[f"{names[id(m)]}.bias"], n_out))
+                n_in = n_out
+            return tuple(weights), tuple(np.ascontiguousarray(w.T) for w in weights), tuple(biases), n_in
+
+        self.n_input = padded(self.n_state + 1 + self.n_pb)
+        self.enc_w, self.enc_wt, self.enc_b, n_in = linear(model.encoder, self.n_input)
+        lstm_w, lstm_b = [], []
+        for layer in range(self.n_layers):
+            w = np.zeros((n_in + hid, 4 * hid), dtype=np.float32)
+            b = np.zeros(4 * hid, dtype=np.float32)
+            w_ih, w_hh = sd[f"lstm.weight_ih_l{layer}"], sd[f"lstm.weight_hh_l{layer}"]
+            bias = sd[f"lstm.bias_ih_l{layer}"] + sd[f"lstm.bias_hh_l{layer}"]
+            h = self.hidden_units
+            for gate in range(4):  # PyTorch's order i, f, g, o; each gate gets a padded block
+                rows = slice(gate * h, (gate + 1) * h)
+                w[:w_ih.shape[1], gate * hid:gate * hid + h] = w_ih[rows].T
+                w[n_in:n_in + h, gate * hid:gate * hid + h] = w_hh[rows].T
+                b[gate * hid:gate * hid + h] = bias[rows]
+            lstm_w.append(w)
+            lstm_b.append(b)
+            n_in = hid
+        self.lstm_w, self.lstm_b = tuple(lstm_w), tuple(lstm_b)
+        self.lstm_wt = tuple(np.ascontiguousarray(w.T) for w in lstm_w)
+        self.lstm_wih_t = tuple(np.ascontiguousarray(w[:-hid].T) for w in lstm_w)
+        self.lstm_whh_t = tuple(np.ascontiguousarray(w[-hid:].T) for w in lstm_w)
+        self.dec_w, self.dec_wt, self.dec_b, self.n_output = linear(model.decoder, hid)
+        self._buffers: dict = {}
+        self._cache = None
+
+    def _buffers_for(self, key: tuple):
+        """Caches for a rollout of (B, N) or a teacher-forced pass of ('seq', T)."""
         if key not in self._buffers:
-            enc_units = [self.n_state + 1 + self.n_pb] + [x.shape[1] for x in self.enc_wt]
-            dec_units = [x.shape[1] for x in self.dec_wt[:-1]]
-            self._buffers[key] = (
-                tuple(np.zeros((n, b, u)) for u in enc_units),
-                np.zeros((self.n_layers, 6, n, b, self.hidden_units)),
-                tuple(np.zeros((n, b, u)) for u in dec_units),
-                np.zeros((b, n, self.n_state)),
-            )
+            enc = [self.n_input] + [w.shape[1] for w in self.enc_w]
+            dec = [self.padded_hidden] + [w.shape[1] for w in self.dec_w[:-1]]
+            lstm_in = [w.shape[0] for w in self.lstm_w]
+            z = lambda *shape: np.zeros(shape, dtype=np.float32)  # noqa: E731
+            if key[0] == "seq":
+                t = key[1]
+                self._buffers[key] = (tuple(z(t, u) for u in enc),
+                                      z(self.n_layers, 6, t, 1, self.padded_hidden),
+                                      tuple(z(t, u) for u in dec), z(t, self.n_output))
+            else:
+                b, n = key
+                self._buffers[key] = (tuple(z(n, b, u) for u in enc), tuple(z(n, b, u) for u in lstm_in),
+                                      z(self.n_layers, 6, n, b, self.padded_hidden),
+                                      tuple(z(n, b, u) for u in dec), z(b, n, self.n_output))
         return self._buffers[key]
 
     def rollout(self, s_n, hidden, u_n, p):
-        """Predictions (B, N, N_s) from s_n (N_s,), hidden (h, c) each (layers, H), for u_n (B, N).
+        """Predictions (B, N, N_s) from s_n (N_s,) and ``hidden`` (the engine's LSTM state, see
+        :meth:`initial_hidden`), for u_n (B, N).
 
-        Keeps what :meth:`vjp` needs until the next call. Returns (preds, (h, c) after the
-        last step, each (layers, B, H)); ``preds`` is overwritten by the next call of the same size.
+        Keeps what :meth:`vjp` needs until the next call. Returns (preds, hidden after the
+        last step, one per candidate: (h, c) each (layers, B, padded H)); ``preds`` is a view
+        that the next rollout of the same size overwrites.
         """
-        u_n = np.ascontiguousarray(u_n, dtype=np.float64)
-        enc_cache, gate_cache, dec_cache, preds = self._buffers_for(*u_n.shape)
-        s_n = np.ascontiguousarray(s_n, dtype=np.float64)
-        h, c = _rollout_kernel(s_n, np.ascontiguousarray(hidden[0]),
-                               np.ascontiguousarray(hidden[1]), u_n, np.ascontiguousarray(p, dtype=np.float64),
-                               self.enc_wt, self.enc_b, self.lstm_wt, self.lstm_b, self.dec_wt, self.dec_b,
-                               enc_cache, gate_cache, dec_cache, preds, s_n[None], False)
-        self.cache = (enc_cache, gate_cache, dec_cache, False)
-        return preds, (h, c)
+        u_n = np.ascontiguousarray(u_n, dtype=np.float32)
+        enc, lstm_in, gates, dec, preds = self._buffers_for(u_n.shape)
+        h, c = _rollout_kernel(np.ascontiguousarray(s_n, dtype=np.float32), hidden[0], hidden[1], u_n,
+                               np.ascontiguousarray(p, dtype=np.float32), self.n_state, self.enc_w, self.enc_b,
+                               self.lstm_w, self.lstm_b, self.dec_w, self.dec_b, enc, lstm_in, gates, dec, preds)
+        self._cache = ("rollout", enc, gates, dec)
+        return preds[:, :, :self.n_state], (h, c)
+
+    def vjp(self, row: int, g_pred):
+        """dL/du_n (N,) of candidate ``row`` of the last :meth:`rollout`, given dL/dpred (N, N_s)."""
+        if self._cache is None or self._cache[0] != "rollout":
+            raise RuntimeError("vjp needs a rollout first")
+        _, enc, gates, dec = self._cache
+        g = np.zeros((len(g_pred), self.n_output), dtype=np.float32)
+        g[:, :self.n_state] = g_pred
+        g_u, _ = _rollout_vjp_kernel(row, g, self.n_state, self.n_pb, self.enc_wt, self.lstm_wt, self.dec_wt,
+                                     enc, gates, dec)
+        return g_u.astype(np.float64)
 
     def sequence(self, s_seq_n, u_n, p, hidden):
         """Teacher-forced one-step predictions along a real trajectory: s_seq_n (T, N_s), u_n (T,)
         -> predictions of s_1 .. s_T (T, N_s), and the hidden state after the last step."""
-        s_seq_n = np.ascontiguousarray(s_seq_n, dtype=np.float64)
-        u_n = np.ascontiguousarray(np.reshape(u_n, (1, -1)), dtype=np.float64)
-        enc_cache, gate_cache, dec_cache, preds = self._buffers_for(*u_n.shape)
-        h, c = _rollout_kernel(s_seq_n[0], np.ascontiguousarray(hidden[0]), np.ascontiguousarray(hidden[1]), u_n,
-                               np.ascontiguousarray(p, dtype=np.float64), self.enc_wt, self.enc_b, self.lstm_wt,
-                               self.lstm_b, self.dec_wt, self.dec_b, enc_cache, gate_cache, dec_cache, preds,
-                               s_seq_n, True)
-        self.cache = (enc_cache, gate_cache, dec_cache, True)
-        return preds[0], (h, c)
+        s_seq_n = np.ascontiguousarray(s_seq_n, dtype=np.float32)
+        enc, gates, dec, preds = self._buffers_for(("seq", len(s_seq_n)))
+        h, c = _sequence_kernel(s_seq_n, np.ascontiguousarray(np.reshape(u_n, -1), dtype=np.float32),
+                                np.ascontiguousarray(p, dtype=np.float32), hidden[0], hidden[1], self.enc_w,
+                                self.enc_b, self.lstm_w, self.lstm_b, self.dec_w, self.dec_b, enc, gates, dec, preds)
+        self._cache = ("sequence", enc, gates, dec)
+        return preds[:, :self.n_state], (h, c)
 
     def vjp_pb(self, g_pred):
-        """dL/dp (N_p,) of the last :meth:`sequence` (or of row 0 of the last rollout), given dL/dpred."""
-        enc_cache, gate_cache, dec_cache, teacher = self.cache
-        return _vjp_kernel(0, np.ascontiguousarray(g_pred, dtype=np.float64), self.enc_w, self.lstm_w, self.dec_w,
-                           enc_cache, gate_cache, dec_cache, teacher)[1]
-
-    def vjp(self, row: int, g_pred):
-        """dL/du_n (N,) of candidate ``row`` of the last :meth:`rollout`, given dL/dpred (N, N_s)."""
-        enc_cache, gate_cache, dec_cache, teacher = self.cache
-        return _vjp_kernel(row, np.ascontiguousarray(g_pred, dtype=np.float64), self.enc_w, self.lstm_w, self.dec_w,
-                           enc_cache, gate_cache, dec_cache, teacher)[0]
+        """dL/dp (N_p,) of the last :meth:`sequence`, given dL/dpred (T, N_s)."""
+        if self._cache is None or self._cache[0] != "sequence":
+            raise RuntimeError("vjp_pb needs a teacher-forced sequence first")
+        _, enc, gates, dec = self._cache
+        g = np.zeros((len(g_pred), self.n_output), dtype=np.float32)
+        g[:, :self.n_state] = g_pred
+        return _sequence_vjp_pb_kernel(g, self.n_state, self.n_pb, self.enc_wt, self.lstm_wih_t, self.lstm_whh_t,
+                                       self.dec_wt, enc, gates, dec)
 
     def step(self, s_n, u_n: float, p, hidden):
         """One step (s_n, u_n) -> (s_n next (N_s,), hidden), e.g. to carry the LSTM state along a real trajectory."""
-        preds, (h, c) = self.rollout(s_n, hidden, np.array([[u_n]], dtype=np.float64), p)
+        preds, (h, c) = self.rollout(s_n, hidden, np.array([[u_n]], dtype=np.float32), p)
         return preds[0, 0].copy(), (h[:, 0].copy(), c[:, 0].copy())
 
     def initial_hidden(self):
-        z = np.zeros((self.n_layers, self.hidden_units))
+        """The LSTM state at the start of a trajectory, in the engine's own form: (h, c), each
+        (layers, padded H) float32 (the units past H stay 0)."""
+        z = np.zeros((self.n_layers, self.padded_hidden), dtype=np.float32)
         return z, z.copy()
+
+    def hidden_of(self, h, c):
+        """The engine's form of a model's LSTM state (h, c), each (layers, H)."""
+        hp, cp = self.initial_hidden()
+        hp[:, :self.hidden_units] = h
+        cp[:, :self.hidden_units] = c
+        return hp, cp
 
 
 def warm_up() -> float:
@@ -260,6 +516,7 @@ def warm_up() -> float:
         engine.vjp(0, np.ones_like(preds[0]))
     preds, _ = engine.sequence(rng.normal(size=(5, 26)), rng.normal(size=5), p, hidden)
     engine.vjp_pb(np.ones_like(preds))
+    tanh32(np.zeros(3, dtype=np.float32))
     return time.perf_counter() - t0
 
 
