@@ -53,7 +53,7 @@ def test_gradient_agrees_with_autograd(trained):
         u = rng.normal(size=fast.params.n_step)
         g_fast, l_fast = fast.gradient(s_n, u)
         g_ref, l_ref = ref.gradient(s_n, u)
-        assert l_fast == pytest.approx(l_ref, rel=1e-9)
+        assert l_fast == pytest.approx(l_ref, rel=1e-6)  # the fast controller computes in float32
         assert np.max(np.abs(g_fast - g_ref)) <= 1e-5 * np.max(np.abs(g_ref))
 
 
@@ -75,3 +75,17 @@ def test_same_push_result_as_the_reference(trained):
     a, b = (push_metrics(r, TENSION) for r in recs)
     assert a["E_z"] == pytest.approx(b["E_z"], abs=1e-6)
     assert np.allclose(recs[0].u, recs[1].u, atol=1e-6)
+
+
+def test_compiled_loss_is_the_loss(trained):
+    """The compiled loss the fast controller runs is :meth:`loss` as written (also with C_f)."""
+    p, data, result = trained
+    layout = state_layout()
+    rng = np.random.default_rng(1)
+    for c_f in (0.0, 2.0):
+        params = dataclasses.replace(p.control, c_f=c_f)
+        ctrl = GradientBalanceController(result.model, result.pb[0], params, layout)
+        ctrl.reset(data.s[0, :2])
+        preds = rng.normal(size=(9, params.n_step, data.s.shape[1])).astype(np.float32)
+        u = rng.normal(size=(9, params.n_step))
+        assert np.allclose(ctrl.compiled_loss(preds, u), ctrl.loss(preds.astype(np.float64), u), rtol=1e-12)

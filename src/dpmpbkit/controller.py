@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .config import ControlParams
 
@@ -45,6 +46,78 @@ def learning_rates(n_batch: int, gamma_max: float) -> np.ndarray:
     return gamma_max * (2.0**i - 1) / (2.0 ** (n_batch - 1) - 1)
 
 
+@njit(cache=True, error_model="numpy")
+def _distance(pred, row, start, stop, ref):
+    """||pred[row, :, start:stop] - ref|| over all N predicted steps."""
+    total = 0.0
+    for k in range(pred.shape[1]):
+        for j in range(start, stop):
+            d = np.float64(pred[row, k, j]) - ref[j - start]
+            total += d * d
+    return np.sqrt(total)
+
+
+@njit(cache=True, error_model="numpy")
+def _change(pred, row, start, stop):
+    """||x_[3:N] - x_[2:N-1]|| (paper's 1-based steps) of x = pred[row, :, start:stop]."""
+    total = 0.0
+    for k in range(2, pred.shape[1]):
+        for j in range(start, stop):
+            d = np.float64(pred[row, k, j]) - np.float64(pred[row, k - 1, j])
+            total += d * d
+    return np.sqrt(total)
+
+
+@njit(cache=True, error_model="numpy")
+def _u_norm(u, row, u_offset):
+    total = 0.0
+    for k in range(u.shape[1]):
+        total += (u[row, k] + u_offset) ** 2
+    return np.sqrt(total)
+
+
+@njit(cache=True, error_model="numpy")
+def _losses(pred, u, z_ref, parts, weights, u_offset, out):
+    """The loss L (see :meth:`GradientBalanceController.loss`) of every row of pred (B, N, N_s)
+    and u (B, N) into out (B,); parts = [[start, stop]] of z, f and l; weights = (C_f, C_l, C_u)."""
+    for b in range(pred.shape[0]):
+        total = _distance(pred, b, parts[0, 0], parts[0, 1], z_ref)
+        for i in range(2):
+            if weights[i] != 0.0:
+                total += weights[i] * _change(pred, b, parts[i + 1, 0], parts[i + 1, 1])
+        if weights[2] != 0.0:
+            total += weights[2] * _u_norm(u, b, u_offset)
+        out[b] = total
+
+
+@njit(cache=True, error_model="numpy")
+def _loss_gradient(pred, row, u, z_ref, parts, weights, u_offset):
+    """dL/dpred (N, N_s) and the direct dL/du (N,) of row ``row``; a norm of 0 gives 0."""
+    n, n_s = pred.shape[1], pred.shape[2]
+    g = np.zeros((n, n_s))
+    start, stop = parts[0, 0], parts[0, 1]
+    norm = _distance(pred, row, start, stop, z_ref)
+    if norm > 0:
+        for k in range(n):
+            for j in range(start, stop):
+                g[k, j] = (np.float64(pred[row, k, j]) - z_ref[j - start]) / norm
+    for i in range(2):
+        start, stop = parts[i + 1, 0], parts[i + 1, 1]
+        norm = _change(pred, row, start, stop) if weights[i] != 0.0 else 0.0
+        if norm > 0:
+            for k in range(2, n):
+                for j in range(start, stop):
+                    d = weights[i] * (np.float64(pred[row, k, j]) - np.float64(pred[row, k - 1, j])) / norm
+                    g[k, j] += d
+                    g[k - 1, j] -= d
+    g_u = np.zeros(n)
+    norm = _u_norm(u, row, u_offset) if weights[2] != 0.0 else 0.0
+    if norm > 0:
+        for k in range(n):
+            g_u[k] = weights[2] * (u[row, k] + u_offset) / norm
+    return g, g_u
+
+
 class GradientBalanceController:
     """Paper section II-E: optimise u_seq by back-propagation through DPMPB unrolled N_step steps.
 
@@ -65,8 +138,9 @@ class GradientBalanceController:
     The LSTM state is carried along the real trajectory: before each optimisation the
     model is stepped on the previous real (s, u).
 
-    This class runs the model through its compiled rollout and hand-written dL/du
-    (``model.rollout_engine()``), all candidates of an epoch as one batch, and reuses
+    This class runs the model through its compiled float32 rollout and hand-written dL/du
+    (``model.rollout_engine()``), all candidates of an epoch as one batch, with the loss
+    and dL/dpred compiled too (:meth:`compiled_loss`, equal to :meth:`loss`), and reuses
     the chosen candidate's forward pass for the next gradient.
     :class:`ReferenceGradientController` is the same algorithm as the paper would
     write it (autograd, one candidate at a time), kept to check and to time against.
@@ -142,42 +216,40 @@ class GradientBalanceController:
             total = total + c.c_u * norm(u_n + self.u_mean / self.u_std)
         return total
 
-    def loss_gradient(self, pred_n, u_n):
-        """dL/dpred (N, N_s) and the direct dL/du (N,) of one candidate (pred_n (N, N_s), u_n (N,))."""
-        lay, c = self.layout, self.params
-
-        def unit(x):
-            norm = np.sqrt(np.sum(x * x))
-            return x / norm if norm > 0 else np.zeros_like(x)
-
-        g = np.zeros_like(pred_n)
-        g[:, lay.zmp] = unit(pred_n[:, lay.zmp] - self.z_ref_n)
-        for weight, part in ((c.c_f, lay.tension), (c.c_l, lay.length)):
-            if weight:
-                x = pred_n[:, part]
-                gd = weight * unit(x[2:] - x[1:-1])
-                g[2:, part] += gd
-                g[1:-1, part] -= gd
-        g_u = c.c_u * unit(u_n + self.u_mean / self.u_std) if c.c_u else np.zeros_like(u_n)
-        return g, g_u
-
     # ------------------------------------------------------------ the model, compiled
 
     def _setup_model(self) -> None:
         self.engine = self.model.rollout_engine()
+        lay, c = self.layout, self.params
+        self._parts = np.array([[x.start, x.stop] for x in (lay.zmp, lay.tension, lay.length)], dtype=np.int64)
+        self._weights = np.array([c.c_f, c.c_l, c.c_u], dtype=np.float64)
+        self._u_offset = self.u_mean / self.u_std
+        self._pb32 = self.pb.astype(np.float32)
 
     def _initial_hidden(self):
         return self.engine.initial_hidden()
 
     def _step(self, s_n, u_n):
-        _, hidden = self.engine.step(s_n, u_n, self.pb, self.hidden)
+        _, hidden = self.engine.step(s_n, u_n, self._pb32, self.hidden)
         return hidden
+
+    def compiled_loss(self, pred_n, u_n) -> np.ndarray:
+        """:meth:`loss` of candidates, compiled (what this controller runs): pred_n (B, N, N_s), u_n (B, N)."""
+        out = np.empty(len(u_n))
+        _losses(pred_n, np.ascontiguousarray(u_n, dtype=np.float64), self.z_ref_n, self._parts, self._weights,
+                self._u_offset, out)
+        return out
+
+    def _gradient_at(self, preds, row: int, u_n) -> np.ndarray:
+        """dL/du_seq of candidate ``row`` of the engine's last rollout (preds, u_n (B, N))."""
+        g_pred, g_u = _loss_gradient(preds, row, u_n, self.z_ref_n, self._parts, self._weights, self._u_offset)
+        return self.engine.vjp(row, g_pred) + g_u
 
     def gradient(self, s_n, u_n):
         """dL/du_seq (N,) and L at u_n (N,), normalised units."""
-        preds, _ = self.engine.rollout(s_n, self.hidden, u_n[None], self.pb)
-        g_pred, g_u = self.loss_gradient(preds[0], u_n)
-        return self.engine.vjp(0, g_pred) + g_u, float(self.loss(preds, u_n[None])[0])
+        u = np.asarray(u_n, dtype=np.float64)[None]
+        preds, _ = self.engine.rollout(s_n, self.hidden, u, self._pb32)
+        return self._gradient_at(preds, 0, u), float(self.compiled_loss(preds, u)[0])
 
     def optimise(self, s_n, u_n):
         """N^control_epoch rounds of gradient + best of N_batch learning rates; returns (u_seq, loss, initial loss).
@@ -186,22 +258,23 @@ class GradientBalanceController:
         only the others are evaluated; if none of them is better, every further epoch
         would repeat the same candidates, so the rounds stop there (same result).
         """
-        engine, row = self.engine, 0
-        preds, _ = engine.rollout(s_n, self.hidden, u_n[None], self.pb)
-        pred_row = preds[0].copy()
-        init_loss = best_loss = float(self.loss(preds, u_n[None])[0])
+        engine, pb = self.engine, self._pb32
+        s_n = np.asarray(s_n, dtype=np.float32)
+        candidates, row = np.asarray(u_n, dtype=np.float64)[None], 0
+        preds, _ = engine.rollout(s_n, self.hidden, candidates, pb)
+        init_loss = best_loss = float(self.compiled_loss(preds, candidates)[0])
+        u_best = candidates[0]
         step_gammas = self.gammas[self.gammas > 0]
         for _ in range(self.params.n_epoch):
-            g_pred, g_u = self.loss_gradient(pred_row, u_n)
-            grad = engine.vjp(row, g_pred) + g_u
-            candidates = u_n[None] - step_gammas[:, None] * grad[None]
-            preds, _ = engine.rollout(s_n, self.hidden, candidates, self.pb)
-            losses = self.loss(preds, candidates)
+            grad = self._gradient_at(preds, row, candidates)
+            candidates = u_best[None] - step_gammas[:, None] * grad[None]
+            preds, _ = engine.rollout(s_n, self.hidden, candidates, pb)
+            losses = self.compiled_loss(preds, candidates)
             row = int(np.argmin(losses))
             if not losses[row] < best_loss:
                 break
-            u_n, best_loss, pred_row = candidates[row].copy(), float(losses[row]), preds[row].copy()
-        return u_n, best_loss, init_loss
+            u_best, best_loss = candidates[row], float(losses[row])
+        return u_best.copy(), best_loss, init_loss
 
 
 class ReferenceGradientController(GradientBalanceController):
