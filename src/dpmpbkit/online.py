@@ -39,6 +39,9 @@ class OnlinePBAdapter:
         self._p = np.asarray(p0, dtype=np.float64).reshape(-1).copy()
         self._momentum = None
         self.buffer: deque = deque(maxlen=params.n_max)
+        # the same samples, normalised, oldest first (kept as arrays: no rebuild per update)
+        self._s_n = np.empty((params.n_max, len(self.s_mean)))
+        self._u_n = np.empty((params.n_max, len(self.u_mean)))
         self.n_data = 0  # N^online_data, samples obtained so far
         self.updates = 0
         self.last_loss = float("nan")
@@ -57,9 +60,19 @@ class OnlinePBAdapter:
         self.buffer.clear()
 
     def _arrays(self):
-        s = (np.array([d[0] for d in self.buffer]) - self.s_mean) / self.s_std
-        u = (np.array([d[1] for d in self.buffer]) - self.u_mean) / self.u_std
-        return s, u
+        """The buffer's s and u, normalised, oldest first."""
+        n = len(self.buffer)
+        return self._s_n[:n], self._u_n[:n]
+
+    def _append(self, s, u) -> None:
+        n = len(self.buffer)
+        if n == self.params.n_max:
+            self._s_n[:-1] = self._s_n[1:]
+            self._u_n[:-1] = self._u_n[1:]
+            n -= 1
+        self.buffer.append((s, u))
+        self._s_n[n] = (s - self.s_mean) / self.s_std
+        self._u_n[n] = (u - self.u_mean) / self.u_std
 
     def _loss_and_grad(self, start: int = 0, stop: int | None = None, grad: bool = True):
         """Teacher-forced MSE on transitions [start, stop) of the buffer, and dMSE/dp."""
@@ -93,7 +106,7 @@ class OnlinePBAdapter:
 
     def observe(self, s, u) -> bool:
         """Add the sample (s_t, u_t); update p if the buffer is past N_thre. Returns True if updated."""
-        self.buffer.append((np.asarray(s, dtype=np.float64), np.atleast_1d(np.asarray(u, dtype=np.float64))))
+        self._append(np.asarray(s, dtype=np.float64), np.atleast_1d(np.asarray(u, dtype=np.float64)))
         self.n_data += 1
         n_transitions = len(self.buffer) - 1
         if self.n_data <= self.params.n_thre or n_transitions < 1:
