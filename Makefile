@@ -15,7 +15,7 @@ $(STAMP): environment.txt pyproject.toml
 	$(PY) -m pip install --quiet --disable-pip-version-check -r environment.txt
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	$(PY) -m ipykernel install --sys-prefix --name dpmpbkit --display-name "Python (dpmpbkit)" >/dev/null
-	$(PY) -m dpmpbkit.fast_rollout  # compile the controller's kernels once, into numba's disk cache
+	$(PY) -m dpmpbkit compile  # the numba kernels, once, into their disk cache
 	@touch $(STAMP)
 
 setup: $(STAMP)
@@ -35,7 +35,7 @@ test: setup
 	pytest
 
 bench: setup
-	$(PY) -m dpmpbkit.bench sim control
+	$(PY) -m dpmpbkit.bench sim control kernels
 
 clean-venv:
 	rm -rf $(VENV)

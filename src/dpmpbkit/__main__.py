@@ -99,6 +99,28 @@ def _cmd_bench(args) -> int:
     return bench_main(args.parts)
 
 
+def _cmd_compile(args) -> int:
+    """Compile every numba kernel (model engine, controller loss) into numba's disk cache."""
+    import time
+
+    import numpy as np
+
+    from .config import ControlParams, ModelParams
+    from .controller import GradientBalanceController
+    from .experiments import state_layout
+    from .fast_rollout import warm_up
+    from .model import DPMPB
+
+    t0 = time.perf_counter()
+    warm_up()
+    controller = GradientBalanceController(DPMPB(26, 1, ModelParams()), np.zeros(2), ControlParams(), state_layout())
+    controller.reset(np.zeros(2))
+    for _ in range(2):
+        controller.act(np.zeros(26))
+    print(f"numba kernels of dpmpbkit ready in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m dpmpbkit", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -165,6 +187,9 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("bench", help="benchmarks that print figures (same as python -m dpmpbkit.bench)")
     p.add_argument("parts", nargs="*", default=["sim"])
     p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("compile", help="compile the numba kernels into their disk cache (make does this once)")
+    p.set_defaults(func=_cmd_compile)
 
     args = parser.parse_args(argv)
     try:
