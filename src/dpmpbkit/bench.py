@@ -82,6 +82,10 @@ def _model_and_states(params):
     return model, pb, data, source
 
 
+BENCH_JSON_KEYS = ("control_ms_median", "control_ms_p90", "control_warmup_s", "reference_ms_median", "speedup",
+                   "online_update_ms_median")
+
+
 def bench_control(params, steps: int = 500, reference_steps: int = 20) -> dict:
     import torch
 
@@ -109,7 +113,12 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20) -> dict:
         return np.array(times) * 1e3
 
     fast_ms = timed(fast, steps)
-    ref_ms = timed(ReferenceGradientController(model, pb, params.control, state_layout()), reference_steps)
+    t0 = time.perf_counter()
+    reference = ReferenceGradientController(model, pb, params.control, state_layout())
+    reference.reset(s[0, :2])
+    reference.act(s[0])
+    reference_warmup = time.perf_counter() - t0
+    ref_ms = timed(reference, reference_steps)
     adapter = OnlinePBAdapter(model, np.zeros(params.model.n_pb), params.online)
     online_ms = []
     for i in range(params.online.n_thre + 60):
@@ -123,6 +132,8 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20) -> dict:
         "control_ms_p90": float(np.percentile(fast_ms, 90)),
         "control_warmup_s": warmup,
         "reference_ms_median": float(np.median(ref_ms)),
+        "reference_ms_p90": float(np.percentile(ref_ms, 90)),
+        "reference_warmup_s": reference_warmup,
         "speedup": float(np.median(ref_ms) / np.median(fast_ms)),
         "online_update_ms_median": float(np.median(online_ms)),
     }
@@ -240,11 +251,12 @@ def main(parts: list[str] | None = None) -> int:
             print(f"  fast controller         {r['control_ms_median']:8.2f} ms median, "
                   f"{r['control_ms_p90']:.2f} ms p90 ({1e3 / r['control_ms_median']:.0f} Hz)")
             print(f"  first call (warm-up)    {r['control_warmup_s']:8.2f} s")
-            print(f"  paper-style reference   {r['reference_ms_median']:8.2f} ms median "
-                  f"({1e3 / r['reference_ms_median']:.0f} Hz)")
+            print(f"  paper-style reference   {r['reference_ms_median']:8.2f} ms median, "
+                  f"{r['reference_ms_p90']:.2f} ms p90 ({1e3 / r['reference_ms_median']:.0f} Hz), "
+                  f"first call {r['reference_warmup_s']:.2f} s")
             print(f"  speed-up                {r['speedup']:8.1f} x")
             print(f"  online PB update        {r['online_update_ms_median']:8.2f} ms median")
-            write_json("metrics/bench.json", {k: v for k, v in r.items() if k != "model"})
+            write_json("metrics/bench.json", {k: r[k] for k in BENCH_JSON_KEYS})
         elif part == "kernels":
             r = bench_kernels(params)
             print(f"inside one rollout of {params.control.n_batch - 1} candidates x {params.control.n_step} steps "
