@@ -1,15 +1,11 @@
 # The study as a pipeline of papermill-executed notebooks. Source notebooks (no outputs)
 # are dependencies; executed copies under outputs/notebooks/ are outputs, never deps.
-# Each stage lists exactly the params it reads.
+# Each stage lists exactly the params it reads, and as code its own stage module
+# (src/dpmpbkit/stages/<stage>.py) and the layer folders it imports
+# (tests/pipeline/test_dvc_deps.py keeps that list true). The training runs are
+# params.yaml's train_runs.
 vars:
   - nb: mkdir -p outputs/notebooks && papermill --kernel dpmpbkit --log-level WARNING --cwd .
-  # Training runs (E2): the data each one uses. proposed_nopb keeps every p at 0.
-  - train_runs:
-      random: {data: random}
-      gradual: {data: gradual}
-      proposed: {data: proposed}
-      proposed_nopb: {data: proposed}
-      shoes: {data: shoes}
 
 # `dvc plots show` draws the training curves: train and held-out MSE per epoch, every run.
 plots:
@@ -27,13 +23,17 @@ stages:
         -p method ${item} -p out_path data/collect/${item}.npz
       deps:
         - notebooks/01_collect.ipynb
-        - src/dpmpbkit/config.py
+        - src/dpmpbkit/__init__.py
+        - src/dpmpbkit/analysis
+        - src/dpmpbkit/config
+        - src/dpmpbkit/control
+        - src/dpmpbkit/data.py
         - src/dpmpbkit/io.py
-        - src/dpmpbkit/experiments.py
-        - src/dpmpbkit/robot_model.py
-        - src/dpmpbkit/sim.py
-        - src/dpmpbkit/policies.py
-        - src/dpmpbkit/collection.py
+        - src/dpmpbkit/loops
+        - src/dpmpbkit/robot
+        - src/dpmpbkit/seeding.py
+        - src/dpmpbkit/stages/__init__.py
+        - src/dpmpbkit/stages/e1_collect.py
       params:
         - seed
         - robot
@@ -58,13 +58,17 @@ stages:
       -p method proposed -p experiment shoes -p out_path data/collect/shoes.npz
     deps:
       - notebooks/01_collect.ipynb
-      - src/dpmpbkit/config.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
-      - src/dpmpbkit/experiments.py
-      - src/dpmpbkit/robot_model.py
-      - src/dpmpbkit/sim.py
-      - src/dpmpbkit/policies.py
-      - src/dpmpbkit/collection.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e1_collect.py
     params:
       - seed
       - robot
@@ -85,13 +89,14 @@ stages:
     cmd: ${nb} notebooks/01_collect_summary.ipynb outputs/notebooks/01_collect_summary.ipynb
     deps:
       - notebooks/01_collect_summary.ipynb
-      - src/dpmpbkit/config.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
-      - src/dpmpbkit/experiments.py
-      - src/dpmpbkit/collection.py
-      - src/dpmpbkit/sim.py
-      - src/dpmpbkit/plotting.py
-      - src/dpmpbkit/metrics.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e1_summary.py
       - data/collect/random.npz
       - data/collect/gradual.npz
       - data/collect/proposed.npz
@@ -115,17 +120,22 @@ stages:
         -p model_path data/models/${key}.pt -p curve_path metrics/curves/train_${key}.csv
       deps:
         - notebooks/02_train.ipynb
-        - src/dpmpbkit/config.py
+        - src/dpmpbkit/__init__.py
+        - src/dpmpbkit/analysis
+        - src/dpmpbkit/config
+        - src/dpmpbkit/data.py
         - src/dpmpbkit/io.py
-        - src/dpmpbkit/experiments.py
-        - src/dpmpbkit/collection.py
-        - src/dpmpbkit/model.py
-        - src/dpmpbkit/training.py
+        - src/dpmpbkit/model
+        - src/dpmpbkit/robot
+        - src/dpmpbkit/seeding.py
+        - src/dpmpbkit/stages/__init__.py
+        - src/dpmpbkit/stages/e2_train.py
         - data/collect/${item.data}.npz
       params:
         - seed
         - model
         - train
+        - train_runs
       outs:
         - data/models/${key}.pt
         - outputs/notebooks/02_train_${key}.ipynb
@@ -137,12 +147,15 @@ stages:
     cmd: ${nb} notebooks/03_pb_map.ipynb outputs/notebooks/03_pb_map.ipynb
     deps:
       - notebooks/03_pb_map.ipynb
-      - src/dpmpbkit/config.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
-      - src/dpmpbkit/experiments.py
-      - src/dpmpbkit/model.py
-      - src/dpmpbkit/pb_space.py
-      - src/dpmpbkit/plotting.py
+      - src/dpmpbkit/model
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e3_pb_map.py
       - data/models/random.pt
       - data/models/gradual.pt
       - data/models/proposed.pt
@@ -165,17 +178,19 @@ stages:
     cmd: ${nb} notebooks/04_online.ipynb outputs/notebooks/04_online.ipynb
     deps:
       - notebooks/04_online.ipynb
-      - src/dpmpbkit/config.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
-      - src/dpmpbkit/experiments.py
-      - src/dpmpbkit/model.py
-      - src/dpmpbkit/fast_rollout.py
-      - src/dpmpbkit/online.py
-      - src/dpmpbkit/pb_space.py
-      - src/dpmpbkit/sim.py
-      - src/dpmpbkit/robot_model.py
-      - src/dpmpbkit/policies.py
-      - src/dpmpbkit/plotting.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/model
+      - src/dpmpbkit/names.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e4_online.py
       - data/models/random.pt
       - data/models/gradual.pt
       - data/models/proposed.pt
@@ -198,19 +213,19 @@ stages:
     cmd: ${nb} notebooks/05_push.ipynb outputs/notebooks/05_push.ipynb
     deps:
       - notebooks/05_push.ipynb
-      - src/dpmpbkit/config.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
-      - src/dpmpbkit/experiments.py
-      - src/dpmpbkit/model.py
-      - src/dpmpbkit/policies.py
-      - src/dpmpbkit/controller.py
-      - src/dpmpbkit/push.py
-      - src/dpmpbkit/online.py
-      - src/dpmpbkit/metrics.py
-      - src/dpmpbkit/sim.py
-      - src/dpmpbkit/robot_model.py
-      - src/dpmpbkit/plotting.py
-      - src/dpmpbkit/fast_rollout.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/model
+      - src/dpmpbkit/names.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e5_push.py
       - data/models/random.pt
       - data/models/gradual.pt
       - data/models/proposed.pt
@@ -241,20 +256,19 @@ stages:
     cmd: ${nb} notebooks/06_shoes.ipynb outputs/notebooks/06_shoes.ipynb
     deps:
       - notebooks/06_shoes.ipynb
-      - src/dpmpbkit/config.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
-      - src/dpmpbkit/experiments.py
-      - src/dpmpbkit/model.py
-      - src/dpmpbkit/policies.py
-      - src/dpmpbkit/pb_space.py
-      - src/dpmpbkit/controller.py
-      - src/dpmpbkit/fast_rollout.py
-      - src/dpmpbkit/push.py
-      - src/dpmpbkit/online.py
-      - src/dpmpbkit/metrics.py
-      - src/dpmpbkit/sim.py
-      - src/dpmpbkit/robot_model.py
-      - src/dpmpbkit/plotting.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/model
+      - src/dpmpbkit/names.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e8_shoes.py
       - data/models/shoes.pt
     params:
       - seed

@@ -126,3 +126,11 @@ shoe_experiment:                      # E8, the real-robot experiment emulated
   pushes:                             # [state, force N, C_f, C_l, C_u]
     - [Hard-Bare/Z, 15.0, 0.0, 30.0, 3.0]
     - [Soft-Pink/Z, 10.0, 0.0, 3.0, 1.0]
+
+train_runs:                           # E2 and E8: one DPMPB per run, trained on data/collect/<data>.npz,
+                                      # collected with <method>; learn_pb false holds every p at 0
+  random: {data: random, method: random, learn_pb: true}
+  gradual: {data: gradual, method: gradual, learn_pb: true}
+  proposed: {data: proposed, method: proposed, learn_pb: true}
+  proposed_nopb: {data: proposed, method: proposed, learn_pb: false}   # the no-PB baseline
+  shoes: {data: shoes, method: proposed, learn_pb: true}               # E8: the 12 shoe x posture states

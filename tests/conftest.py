@@ -8,11 +8,19 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture(scope="session")
-def params():
+def load_project_params():
+    """params.yaml of the project: the one source of every constant (the dataclasses have no defaults)."""
     from dpmpbkit.config import load_params
 
     return load_params(ROOT / "params.yaml")
+
+
+PARAMS = load_project_params()
+
+
+@pytest.fixture(scope="session")
+def params():
+    return PARAMS
 
 
 @pytest.fixture(scope="session")
@@ -20,3 +28,28 @@ def params_dict():
     import yaml
 
     return yaml.safe_load((ROOT / "params.yaml").read_text())
+
+
+def collect_with(p, method: str, progress: bool = False):
+    """E1's collection of the body states of ``p`` with ``method`` (the stage's seed stream)."""
+    from dpmpbkit.config import COLLECTION_METHODS
+    from dpmpbkit.loops import collect
+    from dpmpbkit.robot import sim_body_states
+    from dpmpbkit.seeding import collection_key
+
+    return collect(method, sim_body_states(p.collect), p.robot, p.shoes, p.collect, p.seed,
+                   collection_key(COLLECTION_METHODS.index(method), shoes=False), progress=progress)
+
+
+def push_with(p, body, make_controller, force_n, trials, steps, seed):
+    """A push test with the robot, shoes and push sections of ``p``."""
+    from dpmpbkit.loops import push_test
+
+    return push_test(p.robot, p.shoes, p.push, body, make_controller, force_n, trials, steps, seed)
+
+
+def standing(shoe: str = "Hard-Bare"):
+    """The body state (0, 0) on ``shoe``."""
+    from dpmpbkit.robot import BodyState
+
+    return BodyState(0.0, 0.0, 0.0, shoe)

@@ -28,11 +28,12 @@ import numpy as np  # noqa: E402
 
 def bench_sim(params) -> dict:
 
-    from .collection import collect, sim_body_states
     from .config import COLLECTION_METHODS
-    from .sim import BodyState, Humanoid
+    from .loops import collect
+    from .robot import BodyState, Humanoid, sim_body_states
+    from .seeding import collection_key
 
-    robot = Humanoid(params.robot, params.shoes, BodyState(shoe=params.collect.shoe), seed=0)
+    robot = Humanoid(params.robot, params.shoes, BodyState(0.0, 0.0, 0.0, params.collect.shoe), seed=0)
     robot.reset()
     n_control = 300
     rng = np.random.default_rng(0)
@@ -43,7 +44,8 @@ def bench_sim(params) -> dict:
     wall = time.perf_counter() - t0
     sim_time = n_control * params.robot.control_period_s
     t0 = time.perf_counter()
-    dataset = collect("proposed", sim_body_states(params), params, COLLECTION_METHODS.index("proposed"), progress=False)
+    dataset = collect("proposed", sim_body_states(params.collect), params.robot, params.shoes, params.collect,
+                      params.seed, collection_key(COLLECTION_METHODS.index("proposed"), shoes=False), progress=False)
     collect_wall = time.perf_counter() - t0
     n_states = len(dataset.body_states)
     return {
@@ -62,17 +64,22 @@ def _model_and_states(params):
 
     import torch
 
-    from .collection import Dataset, collect, sim_body_states
-    from .model import DPMPB, load_model
+    from .config import COLLECTION_METHODS
+    from .data import Dataset
+    from .loops import collect
+    from .model import DPMPB, TrainedModel
+    from .robot import sim_body_states
+    from .seeding import collection_key
 
     model_path, data_path = Path("data/models/proposed.pt"), Path("data/collect/proposed.npz")
     if data_path.exists():
         data = Dataset.load(data_path)
     else:
-        data = collect("proposed", sim_body_states(params)[:1], params, 2, progress=False)
+        data = collect("proposed", sim_body_states(params.collect)[:1], params.robot, params.shoes, params.collect,
+                       params.seed, collection_key(COLLECTION_METHODS.index("proposed"), shoes=False), progress=False)
     if model_path.exists():
-        model, extra = load_model(model_path)
-        pb, source = np.asarray(extra["pb"])[len(extra["pb"]) // 2], str(model_path)
+        trained = TrainedModel.load(model_path)
+        model, pb, source = trained.model, trained.pb[len(trained.pb) // 2], str(model_path)
     else:
         torch.manual_seed(0)
         model = DPMPB(data.s.shape[1], 1, params.model)
@@ -89,15 +96,15 @@ BENCH_JSON_KEYS = ("control_ms_median", "control_ms_p90", "control_warmup_s", "r
 def bench_control(params, steps: int = 500, reference_steps: int = 20) -> dict:
     import torch
 
-    from .controller import GradientBalanceController, ReferenceGradientController
-    from .experiments import state_layout
-    from .online import OnlinePBAdapter
+    from .control import GradientBalanceController, ReferenceGradientController
+    from .model import OnlinePBAdapter
+    from .robot import STATE_LAYOUT
 
     torch.set_num_threads(1)
     model, pb, data, source = _model_and_states(params)
     s = data.s[len(data.s) // 3:]
     t0 = time.perf_counter()
-    fast = GradientBalanceController(model, pb, params.control, state_layout())
+    fast = GradientBalanceController(model, pb, params.control, STATE_LAYOUT)
     fast.reset(s[0, :2])
     fast.act(s[0])
     warmup = time.perf_counter() - t0
@@ -114,7 +121,7 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20) -> dict:
 
     fast_ms = timed(fast, steps)
     t0 = time.perf_counter()
-    reference = ReferenceGradientController(model, pb, params.control, state_layout())
+    reference = ReferenceGradientController(model, pb, params.control, STATE_LAYOUT)
     reference.reset(s[0, :2])
     reference.act(s[0])
     reference_warmup = time.perf_counter() - t0
@@ -144,8 +151,8 @@ def bench_kernels(params, repeats: int = 300) -> dict:
     sizes) and of tanh over as many numbers as that rollout's layers produce."""
     from numba import njit
 
-    from . import fast_rollout as fr
-    from .model import DPMPB
+    from .model import DPMPB, RolloutEngine
+    from .model import kernels as fr
 
     @njit(cache=False)
     def blas_products(xs, ws, steps, reps):
@@ -180,7 +187,7 @@ def bench_kernels(params, repeats: int = 300) -> dict:
                 out[i] = fr._tanh(x[i])
 
     rng = np.random.default_rng(0)
-    engine = fr.RolloutEngine(DPMPB(26, 1, params.model))
+    engine = RolloutEngine(DPMPB(26, 1, params.model))
     padded = list(engine.enc_w) + list(engine.lstm_w) + list(engine.dec_w)
     m = params.model
     exact = [(26 + 1 + m.n_pb, m.encoder_units[0]), *zip(m.encoder_units, m.encoder_units[1:]),
@@ -217,14 +224,11 @@ def bench_kernels(params, repeats: int = 300) -> dict:
 def bench_train(params) -> dict:
     from pathlib import Path
 
-    from .experiments import run_training
+    from .stages import e2_train
 
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as tmp:
-        result = run_training(params, "proposed", "data/collect/proposed.npz", Path(tmp) / "m.pt",
-                              Path(tmp) / "c.csv", progress=False)
-    return {"train_s": result["train_seconds"], "epochs": params.train.epochs}
+    result = e2_train.run("proposed", params.train_runs, params.seed, params.model, params.train,
+                          Path("data/collect/proposed.npz"), progress=False)
+    return {"train_s": result.train_seconds, "epochs": params.train.epochs}
 
 
 def main(parts: list[str] | None = None) -> int:

@@ -1,4 +1,9 @@
-"""Atomic writes: a result file is either complete or absent, never half-written."""
+"""Every write of a result file, atomic: a file is either complete or absent, never half-written.
+
+JSON, CSV, ``.npz`` arrays, model files (torch) and figures (PNG) all go through
+:func:`_write_atomically`: written to a temporary file beside the target, then moved
+into place. Equal contents give equal bytes (no timestamps inside).
+"""
 
 from __future__ import annotations
 
@@ -68,3 +73,42 @@ def read_npz(path: str | Path, what: str, stage: str) -> dict:
         raise FileNotFoundError(f"{what} {path} does not exist; run the {stage} stage first (dvc repro {stage})")
     with np.load(path) as z:
         return {k: z[k] for k in z.files}
+
+
+def write_torch(path: str | Path, obj) -> None:
+    """``torch.save(obj)`` to ``path`` atomically.
+
+    torch names the archive inside the file after the file it writes to, so the
+    temporary file is ``<name>.tmp`` in a fresh folder beside ``path``: the bytes do
+    not depend on a random temporary name.
+    """
+    import shutil
+
+    import torch
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    folder = tempfile.mkdtemp(dir=path.parent, prefix=".tmp-")
+    try:
+        tmp = os.path.join(folder, path.name + ".tmp")
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def read_torch(path: str | Path, what: str, stage: str):
+    """The contents of a file written by :func:`write_torch`, loaded with ``weights_only=True``
+    (plain tensors and built-in types only: a file cannot run code on load)."""
+    import torch
+
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{what} {path} does not exist; run the {stage} stage first (dvc repro {stage})")
+    return torch.load(path, weights_only=True)
+
+
+def write_figure(path: str | Path, fig, dpi: int = 120) -> None:
+    """Save a matplotlib figure as PNG atomically, without metadata that changes from run to run."""
+    _write_atomically(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi, metadata={"Software": None}),
+                      binary=True)

@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from .claims import evaluate_claims, render_markdown
+from .analysis.claims import evaluate_claims, render_markdown
 
 METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes")
 BEGIN, END = "<!-- claims:begin -->", "<!-- claims:end -->"
@@ -96,11 +96,12 @@ def workspace_metrics(root: str | Path = ".") -> dict:
     return run
 
 
-def write_claims(runs: dict[int, dict], table_path: str | Path = "metrics/claims.md",
+def write_claims(runs: dict[int, dict], wrong_pb_states_deg, table_path: str | Path = "metrics/claims.md",
                  readme: str | Path | None = "README.md") -> str:
-    """Render the claims table for ``runs`` (seed -> metric files), write it, update the README block."""
+    """Render the claims table for ``runs`` (seed -> metric files), write it, update the README block;
+    ``wrong_pb_states_deg`` are E6's states (params.yaml's push.wrong_pb_states_deg)."""
     seeds = sorted(runs)
-    text = render_markdown(evaluate_claims([runs[s] for s in seeds]), seeds)
+    text = render_markdown(evaluate_claims([runs[s] for s in seeds], wrong_pb_states_deg), seeds)
     Path(table_path).parent.mkdir(parents=True, exist_ok=True)
     Path(table_path).write_text(text)
     if readme is not None and Path(readme).exists():

@@ -1,0 +1,243 @@
+"""Figures of the study (matplotlib, Agg backend)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..data import Dataset  # noqa: E402
+from ..io import write_figure  # noqa: E402
+from ..robot import TENSION  # noqa: E402
+
+METHOD_LABELS = {"random": "Random", "gradual": "Gradual", "proposed": "Proposed"}
+
+
+def save_figure(fig, path: str | Path) -> None:
+    """Save a figure as PNG (atomically, without metadata that changes from run to run) and close it."""
+    write_figure(path, fig)
+    plt.close(fig)
+
+
+def show(fig, dpi: int = 120) -> None:
+    """Show a figure in a notebook as a PNG output (whatever matplotlib's backend), then close it."""
+    import io
+
+    from IPython.display import Image, display
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi, metadata={"Software": None})
+    plt.close(fig)
+    display(Image(data=buffer.getvalue()))
+
+
+def plot_collection(datasets: dict[str, Dataset], control_period_s: float):
+    """Fig. "sim-collect": theta_ref and z_x over time for each collection method.
+
+    Left and middle: all body states one after another; dotted lines separate them and
+    red ticks mark falls (the robot was stood up again there). Right: one body state
+    (spine 0, offset 0 when collected) with theta_ref and z_x together, where the
+    character of each method is easiest to see.
+    """
+    n = len(datasets)
+    fig, axes = plt.subplots(n, 3, figsize=(16, 2.5 * n + 0.6), squeeze=False,
+                             gridspec_kw={"width_ratios": [2.2, 2.2, 1.4]})
+    for row, (method, ds) in enumerate(datasets.items()):
+        label = f"{METHOD_LABELS.get(method, method)} Collection"
+        t = np.arange(len(ds.u)) * control_period_s
+        boundaries = np.flatnonzero(np.diff(ds.state_index)) + 1
+        falls = np.flatnonzero((np.diff(ds.segment) != 0) & (np.diff(ds.state_index) == 0)) + 1
+        theta_deg, zx_cm = np.degrees(ds.u[:, 0]), ds.s[:, 0] * 100
+        for col, (y, ylabel, color) in enumerate([(theta_deg, r"$\theta^{ref}$ [deg]", "C0"), (zx_cm, r"$z_x$ [cm]", "C1")]):
+            ax = axes[row, col]
+            ax.plot(t, y, lw=0.5, color=color)
+            for b in boundaries:
+                ax.axvline(b * control_period_s, color="0.6", ls=":", lw=0.8)
+            if len(falls):
+                ax.plot(falls * control_period_s, np.full(len(falls), np.nanmax(y)), "|", color="red", ms=8,
+                        label=f"falls ({len(falls)})")
+                ax.legend(loc="upper right", fontsize=8)
+            ax.set_ylabel(ylabel)
+            ax.set_title(label, fontsize=10, loc="left")
+            ax.grid(alpha=0.3)
+            if row == n - 1:
+                ax.set_xlabel(f"time [s] ({len(ds.body_states)} body states one after another)")
+        k = next((i for i, b in enumerate(ds.body_states) if b.spine_pitch_deg == 0 and b.ankle_offset_deg == 0), 0)
+        idx = np.flatnonzero(ds.state_index == k)
+        tk = (idx - idx[0]) * control_period_s
+        ax = axes[row, 2]
+        ax.plot(tk, theta_deg[idx], lw=0.8, color="C0")
+        ax.set_ylabel(r"$\theta^{ref}$ [deg]", color="C0")
+        twin = ax.twinx()
+        twin.plot(tk, zx_cm[idx], lw=0.8, color="C1", alpha=0.8)
+        twin.set_ylabel(r"$z_x$ [cm]", color="C1")
+        ax.set_title(f"{label}, {ds.body_states[k].name}", fontsize=9, loc="left")
+        ax.grid(alpha=0.3)
+        if row == n - 1:
+            ax.set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig
+
+
+def _grid_edges(grid: np.ndarray) -> list[tuple[int, int]]:
+    """Pairs of body states that are neighbours on the (spine, offset) grid."""
+    edges = []
+    for axis in range(grid.shape[1]):
+        other = [a for a in range(grid.shape[1]) if a != axis]
+        levels = np.unique(grid[:, axis])
+        for i, gi in enumerate(grid):
+            j = np.flatnonzero(np.all(grid[:, other] == gi[other], axis=1) & (grid[:, axis] > gi[axis]))
+            if len(j):
+                nxt = j[np.argmin(grid[j, axis])]
+                if np.searchsorted(levels, grid[nxt, axis]) == np.searchsorted(levels, gi[axis]) + 1:
+                    edges.append((i, int(nxt)))
+    return edges
+
+
+def plot_pb_maps(maps: dict, pb_metrics: dict, seed: int = 0, trajectories: dict | None = None):
+    """Fig. "sim-pb": PCA of each method's trained PBs, labelled (spine, offset) in degrees.
+
+    Neighbours on the body-state grid are joined (solid: same offset, spine changes;
+    dashed: same spine, offset changes), so a distorted grid shows as crossing or folded
+    lines. ``trajectories`` (method -> list of (label, p trajectory (T, N_p))) adds the
+    online-adaptation paths of E4, starting at a circle and ending at a star.
+    """
+    from .pb_space import pb_pca
+
+    n = len(maps)
+    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 5.0), squeeze=False, layout="constrained")
+    for ax, (method, (pb, grid)) in zip(axes[0], maps.items()):
+        proj = pb_pca(pb, seed=seed)
+        xy = proj(pb)
+        for i, j in _grid_edges(grid):
+            same_offset = grid[i, 1] == grid[j, 1]
+            ax.plot(xy[[i, j], 0], xy[[i, j], 1], color="0.55", lw=1.0, ls="-" if same_offset else "--", zorder=1)
+        sc = ax.scatter(xy[:, 0], xy[:, 1], c=grid[:, 1], cmap="coolwarm", s=np.interp(grid[:, 0], [-5, 5], [30, 120]),
+                        edgecolor="k", zorder=3)
+        for (x, y), (sp, off) in zip(xy, grid):
+            ax.annotate(f"({sp:g}, {off:g})", (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8)
+        for k, (label, traj) in enumerate((trajectories or {}).get(method, [])):
+            t = proj(traj)
+            color = f"C{k + 2}"
+            ax.plot(t[:, 0], t[:, 1], "-", color=color, lw=1.4, zorder=4, label=f"online at {label}")
+            ax.plot(t[0, 0], t[0, 1], "o", color=color, mfc="white", zorder=5)
+            ax.plot(t[-1, 0], t[-1, 1], "*", color=color, ms=12, mec="k", zorder=5)
+        ax.plot([], [], color="0.55", lw=1.0, ls="-", label="grid: spine changes")
+        ax.plot([], [], color="0.55", lw=1.0, ls="--", label="grid: offset changes")
+        m = pb_metrics.get(method, {})
+        ev = proj.explained_variance_ratio
+        ax.set_title(f"{METHOD_LABELS.get(method, method)} Collection\n"
+                     f"Procrustes disparity {m.get('procrustes_disparity', float('nan')):.3f}", fontsize=10)
+        ax.set_xlabel(f"PC1 ({ev[0] * 100:.0f} %)")
+        ax.set_ylabel(f"PC2 ({ev[1] * 100:.0f} %)" if len(ev) > 1 else "PC2")
+        ax.grid(alpha=0.3)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.legend(fontsize=7, loc="best")
+    cbar = fig.colorbar(sc, ax=axes[0].tolist(), shrink=0.8, pad=0.02)
+    cbar.set_label("ankle offset [deg]  (marker size: spine pitch)")
+    return fig
+
+
+def plot_push_comparison(records: dict, metrics: dict, control_period_s: float, show_tension: bool = False,
+                         max_columns: int = 4):
+    """Figs. "sim-control1/2/3": z_x (offset removed) after the push, one panel per controller.
+
+    Every trial is one thin line; the title gives E_z (mean ± std over trials) and falls.
+    With ``show_tension`` a panel under each draws ||f_t - f_(t-1)||_2 and gives E_f.
+    """
+    import math
+
+    n = len(records)
+    cols = min(n, max_columns)
+    block = 2 if show_tension else 1
+    rows = math.ceil(n / cols) * block
+    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols + 0.4, 2.7 * rows + 0.3), squeeze=False,
+                             sharex=True, layout="constrained")
+    used = set()
+    for k, (name, (desc, rec)) in enumerate(records.items()):
+        row, col = (k // cols) * block, k % cols
+        t = np.arange(rec.s.shape[1]) * control_period_s
+        m = metrics[name]
+        ax = axes[row, col]
+        used.add((row, col))
+        for i in range(rec.s.shape[0]):
+            ax.plot(t, (rec.s[i, :, 0] - rec.z_offset[i, 0]) * 100, lw=0.9, alpha=0.8, color=f"C{i}")
+        ax.axhline(0, color="0.5", lw=0.6)
+        falls = f", {m['falls']} fell" if m["falls"] else ""
+        ax.set_title(f"{desc}\n$E_z$ = {m['E_z']:.3f} ± {m['E_z_std']:.3f}{falls}", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.set_ylim(-12, 12)
+        if col == 0:
+            ax.set_ylabel(r"$z_x - z_x^{offset}$ [cm]")
+        if show_tension:
+            ax = axes[row + 1, col]
+            used.add((row + 1, col))
+            df = np.linalg.norm(np.diff(rec.s[:, :, TENSION], axis=1), axis=2)
+            for i in range(df.shape[0]):
+                ax.plot(t[1:], df[i], lw=0.9, alpha=0.8, color=f"C{i}")
+            ax.set_title(f"$E_f$ = {m['E_f']:.1f} N", fontsize=8)
+            ax.grid(alpha=0.3)
+            if col == 0:
+                ax.set_ylabel(r"$\|f_t - f_{t-1}\|_2$ [N]")
+    for r in range(rows):
+        for c in range(cols):
+            if (r, c) not in used:
+                axes[r, c].set_visible(False)
+            elif r == rows - 1 or (r + 1, c) not in used:
+                axes[r, c].set_xlabel("time after push start [s]")
+                axes[r, c].tick_params(labelbottom=True)
+    return fig
+
+
+POSTURE_MARKERS = {"M": "v", "Z": "o", "P": "^", "U": "s"}
+
+
+def plot_shoe_pb_map(pb: np.ndarray, names: list[str], paths: dict, seed: int = 0):
+    """Fig. "act-pb": PCA of the trained PBs of the shoe x posture states, coloured by shoe,
+    marked by posture, with the online paths of p (circle: start, star: end)."""
+    from .pb_space import pb_pca
+
+    proj = pb_pca(pb, seed=seed)
+    xy = proj(pb)
+    shoes = sorted({n.split("/")[0] for n in names})
+    colors = {s: f"C{i}" for i, s in enumerate(shoes)}
+    fig, ax = plt.subplots(figsize=(7.5, 6.2), layout="constrained")
+    for (x, y), name in zip(xy, names):
+        shoe, posture = name.split("/")
+        ax.scatter(x, y, s=90, color=colors[shoe], marker=POSTURE_MARKERS.get(posture, "D"), edgecolor="k", zorder=3)
+        ax.annotate(name, (x, y), textcoords="offset points", xytext=(6, 4), fontsize=7)
+    for s in shoes:
+        ax.scatter([], [], color=colors[s], marker="o", edgecolor="k", label=s)
+    for posture, marker in POSTURE_MARKERS.items():
+        ax.scatter([], [], color="0.8", marker=marker, edgecolor="k", label=f"posture {posture}")
+    for k, (test, path) in enumerate(paths.items()):
+        t = proj(path)
+        color = f"C{k + 4}"
+        ax.plot(t[:, 0], t[:, 1], "-", color=color, lw=1.5, zorder=4, label=f"online at {test}")
+        ax.plot(t[0, 0], t[0, 1], "o", color=color, mfc="white", zorder=5)
+        ax.plot(t[-1, 0], t[-1, 1], "*", color=color, ms=13, mec="k", zorder=5)
+    ev = proj.explained_variance_ratio
+    ax.set_xlabel(f"PC1 ({ev[0] * 100:.0f} %)")
+    ax.set_ylabel(f"PC2 ({ev[1] * 100:.0f} %)" if len(ev) > 1 else "PC2")
+    ax.set_title("PB of the shoe x posture states (E8, emulated in simulation)", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    return fig
+
+
+def plot_training_curve(curve: list[dict], run: str):
+    """Train and held-out MSE per epoch of one training run (log scale)."""
+    fig, ax = plt.subplots(figsize=(6, 3.5), layout="constrained")
+    epochs = [row["epoch"] for row in curve]
+    for name in (k for k in curve[0] if k != "epoch"):
+        ax.semilogy(epochs, [row.get(name, np.nan) for row in curve], label=name)
+    ax.set_xlabel("epoch")
+    ax.set_ylabel("MSE (normalised units)")
+    ax.set_title(f"training run {run}")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig

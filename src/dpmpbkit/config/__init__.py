@@ -1,0 +1,18 @@
+"""params.yaml -> typed, validated dataclasses. The one place config is read (floor 1).
+
+Every stage, notebook and CLI call goes through :func:`load_params`. An unknown key, a
+value of the wrong type, or an impossible value stops with :class:`ConfigError` naming
+the key (``collect.theta_min_rad``), before anything is simulated or written.
+
+Units follow the paper: a key ending in ``_deg`` is in degrees, ``_rad`` in radians, and
+the code converts to SI at the point of use.
+"""
+
+from .loading import load_params, params_from_dict
+from .sections import (COLLECTION_METHODS, CollectParams, ConfigError, ControlParams, ModelParams, NoiseParams,
+                       OnlineParams, Params, PushParams, RobotParams, ShoeExperimentParams, ShoeParams, TrainParams,
+                       TrainRunParams)
+
+__all__ = ["load_params", "params_from_dict", "ConfigError", "COLLECTION_METHODS", "Params", "RobotParams",
+           "NoiseParams", "ShoeParams", "CollectParams", "ModelParams", "TrainParams", "TrainRunParams",
+           "OnlineParams", "ControlParams", "PushParams", "ShoeExperimentParams"]

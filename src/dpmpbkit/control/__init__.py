@@ -1,0 +1,16 @@
+"""Floor 3, controllers: the :class:`Controller` protocol (reset / record / act), the
+paper's gradient-based balance controller (compiled, and the paper-style reference), the
+None and PD baselines, and the data-collection policies. Imports config and robot; a
+controller reaches a model only through the model's own API (``rollout_engine()``,
+``rollout``), never by importing it."""
+
+from .base import Controller, HoldController
+from .gradient import GradientBalanceController, dpmpb_controller_factory
+from .loss import learning_rates
+from .pd import PDController
+from .policies import POLICIES, CollectionPolicy, GradualCollection, ProposedCollection, RandomCollection, make_policy
+from .reference import ReferenceGradientController
+
+__all__ = ["Controller", "HoldController", "GradientBalanceController", "ReferenceGradientController",
+           "PDController", "dpmpb_controller_factory", "learning_rates", "CollectionPolicy", "RandomCollection",
+           "GradualCollection", "ProposedCollection", "POLICIES", "make_policy"]

@@ -1,0 +1,120 @@
+"""Push tests (experiments E5-E8): stand, push the chest, let a controller keep the balance.
+
+One trial: the robot is stood up (settling), then held at theta_ref = 0 for
+``standing_steps`` control steps while the controller follows along (its LSTM state is
+carried); the mean observed ZMP over those steps is the standing ZMP (z_ref, and the
+offset removed from z_x in E_z). The push then starts at a seeded random phase within
+the first control period, and the controller acts for ``steps`` control steps. Trials
+differ by seeded sensor noise and push phase.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..config import PushParams, RobotParams, ShoeParams
+from ..io import read_npz, write_npz
+from ..robot import ZMP, BodyState, Humanoid
+from .driver import drive
+
+
+@dataclass
+class PushRecord:
+    """Raw trajectories of the trials of one push test.
+
+    ``s`` (trials, steps + 1, N_s): the state when the push starts, then after every
+    control step; ``u`` (trials, steps): the commands; ``z_offset`` (trials, 2): the
+    standing ZMP; ``fall_step`` (trials,): the control step after which the robot had
+    fallen, or -1. From a fall to the end of the trial, s and u are NaN.
+    """
+
+    s: np.ndarray
+    u: np.ndarray
+    z_offset: np.ndarray
+    fall_step: np.ndarray
+    push_delay_s: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    @property
+    def falls(self) -> int:
+        return int((self.fall_step >= 0).sum())
+
+    def save(self, path: str | Path) -> None:
+        """Write the record as .npz atomically."""
+        write_npz(path, dict(s=self.s, u=self.u, z_offset=self.z_offset, fall_step=self.fall_step,
+                             push_delay_s=self.push_delay_s))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "PushRecord":
+        z = read_npz(path, "push record", "push")
+        return cls(z["s"], z["u"], z["z_offset"], z["fall_step"], z["push_delay_s"])
+
+
+def push_test(
+    robot: RobotParams,
+    shoes: dict[str, ShoeParams],
+    push: PushParams,
+    body: BodyState,
+    make_controller: Callable[[], object],
+    force_n: float,
+    trials: int,
+    steps: int,
+    seed: int,
+    duration_s: float | None = None,
+    direction: tuple[float, float, float] = (1.0, 0.0, 0.0),
+    link: str | None = None,
+    progress: bool = False,
+    label: str = "push",
+) -> PushRecord:
+    """Run ``trials`` push trials on ``body`` with controllers from ``make_controller()``
+    (see :class:`dpmpbkit.control.Controller`); ``push`` gives the standing steps, the push
+    phase range and, unless given here, the duration and the link pushed."""
+    from tqdm.auto import tqdm
+
+    duration_s = push.duration_s if duration_s is None else duration_s
+    link = push.link if link is None else link
+    s_all, u_all, offsets, fall_step, delays = [], [], [], [], []
+    for trial in tqdm(range(trials), desc=label, disable=not progress, leave=False):
+        seeds = np.random.SeedSequence([seed, trial]).spawn(2)
+        humanoid = Humanoid(robot, shoes, body, seed=int(seeds[0].generate_state(1)[0]))
+        delay = float(np.random.default_rng(seeds[1]).uniform(0.0, push.max_push_delay_s))
+        obs = humanoid.reset()
+        standing = []
+        for _ in range(push.standing_steps):
+            standing.append((obs, 0.0))
+            obs = humanoid.step(0.0)
+            if humanoid.fallen:
+                raise RuntimeError(f"the robot fell while standing in {body.name} before the push "
+                                   "(no controller acted yet): this body state cannot stand")
+        z_ref = np.mean([s[ZMP] for s, _ in standing], axis=0)
+        controller = make_controller()
+        controller.reset(z_ref)
+        for s, u in standing:
+            controller.record(s, u)
+        humanoid.schedule_push(force_n, duration_s, direction, delay, link)
+        s_tr, u_tr = [obs], []
+
+        def on_sample(t, obs, u):
+            u_tr.append(u)
+            if t:
+                s_tr.append(obs)
+
+        last, fell = drive(humanoid, obs, steps, lambda obs: float(controller.act(obs)), on_sample, stand_up=False)
+        if fell >= 0:  # from the fall to the end of the trial, s and u are NaN
+            s_tr.append(np.full_like(obs, np.nan))
+            u_tr.extend([np.nan] * (steps - len(u_tr)))
+            s_tr.extend([np.full_like(obs, np.nan)] * (steps + 1 - len(s_tr)))
+        else:
+            s_tr.append(last)
+        s_all.append(np.array(s_tr))
+        u_all.append(np.array(u_tr))
+        offsets.append(z_ref)
+        fall_step.append(fell)
+        delays.append(delay)
+    return PushRecord(np.array(s_all), np.array(u_all), np.array(offsets), np.array(fall_step), np.array(delays),
+                      info={"period_s": robot.control_period_s, "force_n": force_n, "duration_s": duration_s,
+                            "link": link, "body": body.name})

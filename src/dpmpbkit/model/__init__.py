@@ -1,0 +1,13 @@
+"""Floor 4, the model: DPMPB (the network), its compiled rollout engine, training of W and
+the p_k, the online PB adapter, and :class:`TrainedModel` (the typed model file). Imports
+config, io, robot and data."""
+
+from .artifact import TrainedModel
+from .dpmpb import DPMPB
+from .engine import RolloutEngine
+from .online import OnlinePBAdapter
+from .training import TrainingDiverged, TrainResult, evaluate, train_dpmpb
+from .warmup import warm_up
+
+__all__ = ["DPMPB", "RolloutEngine", "warm_up", "OnlinePBAdapter", "TrainedModel", "TrainResult",
+           "TrainingDiverged", "evaluate", "train_dpmpb"]

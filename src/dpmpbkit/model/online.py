@@ -1,0 +1,125 @@
+"""Online update of the parametric bias (paper section II-D).
+
+The weights W stay frozen; only p is updated, by MomentumSGD, on a buffer of the newest
+samples of the current body state. Updates start once more than ``n_thre`` samples have
+been obtained; the buffer keeps at most ``n_max`` samples (the oldest are dropped); each
+new sample then triggers ``n_epoch`` passes over the buffer in batches of ``n_batch``.
+
+The buffer is one contiguous trajectory, so the loss is the teacher-forced next-state
+MSE along it (normalised units), with the LSTM started from zero at the buffer's oldest
+sample.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from ..config import OnlineParams
+
+
+class OnlinePBAdapter:
+    """Adapts p of any model that has ``forward_normalised(s_n, u_n, p)`` and its normalisation.
+
+    Models that also offer ``rollout_engine()`` (DPMPB) are run through its compiled
+    teacher-forced pass and hand-written dL/dp; others through PyTorch autograd. Both
+    apply the same update (PyTorch's SGD with momentum, no dampening). The model's
+    weights are never touched.
+    """
+
+    def __init__(self, model, p0, params: OnlineParams):
+        self.model = model
+        self.params = params
+        self.s_mean = model.s_mean.detach().double().numpy()
+        self.s_std = model.s_std.detach().double().numpy()
+        self.u_mean = model.u_mean.detach().double().numpy()
+        self.u_std = model.u_std.detach().double().numpy()
+        self.engine = model.rollout_engine() if hasattr(model, "rollout_engine") else None
+        self._p = np.asarray(p0, dtype=np.float64).reshape(-1).copy()
+        self._momentum = None
+        self.buffer: deque = deque(maxlen=params.n_max)
+        # the same samples, normalised, oldest first (kept as arrays: no rebuild per update)
+        self._s_n = np.empty((params.n_max, len(self.s_mean)))
+        self._u_n = np.empty((params.n_max, len(self.u_mean)))
+        self.n_data = 0  # N^online_data, samples obtained so far
+        self.updates = 0
+        self.last_loss = float("nan")
+
+    @property
+    def pb(self) -> np.ndarray:
+        """The current parametric bias p."""
+        return self._p.copy()
+
+    def set_pb(self, p) -> None:
+        """Set p (keeps the momentum)."""
+        self._p = np.asarray(p, dtype=np.float64).reshape(-1).copy()
+
+    def reset_buffer(self) -> None:
+        """Forget the buffer (after a reset of the robot no transition may cross it)."""
+        self.buffer.clear()
+
+    def _arrays(self):
+        """The buffer's s and u, normalised, oldest first."""
+        n = len(self.buffer)
+        return self._s_n[:n], self._u_n[:n]
+
+    def _append(self, s, u) -> None:
+        n = len(self.buffer)
+        if n == self.params.n_max:
+            self._s_n[:-1] = self._s_n[1:]
+            self._u_n[:-1] = self._u_n[1:]
+            n -= 1
+        self.buffer.append((s, u))
+        self._s_n[n] = (s - self.s_mean) / self.s_std
+        self._u_n[n] = (u - self.u_mean) / self.u_std
+
+    def _loss_and_grad(self, start: int = 0, stop: int | None = None, grad: bool = True):
+        """Teacher-forced MSE on transitions [start, stop) of the buffer, and dMSE/dp."""
+        s, u = self._arrays()
+        if self.engine is not None:
+            preds, _ = self.engine.sequence(s[:-1], u[:-1, 0], self._p, self.engine.initial_hidden())
+            err = preds - s[1:]
+            sel = err[start:stop]
+            loss = float(np.mean(sel * sel))
+            if not grad:
+                return loss, None
+            g_pred = np.zeros_like(err)
+            g_pred[start:stop] = 2.0 * sel / sel.size
+            return loss, self.engine.vjp_pb(g_pred)
+        import torch
+
+        p = torch.tensor(self._p[None], dtype=self.model.s_mean.dtype, requires_grad=grad)
+        s_t = torch.as_tensor(s, dtype=p.dtype)[None]
+        u_t = torch.as_tensor(u, dtype=p.dtype)[None]
+        with torch.set_grad_enabled(grad):
+            pred, _ = self.model.forward_normalised(s_t[:, :-1], u_t[:, :-1], p)
+            loss = ((pred - s_t[:, 1:]) ** 2)[:, start:stop].mean()
+        if not grad:
+            return float(loss), None
+        (g,) = torch.autograd.grad(loss, p)
+        return float(loss.detach()), g.double().numpy()[0]
+
+    def buffer_loss(self) -> float:
+        """Prediction loss on the buffer at the current p (normalised units)."""
+        return self._loss_and_grad(grad=False)[0]
+
+    def observe(self, s, u) -> bool:
+        """Add the sample (s_t, u_t); update p if the buffer is past N_thre. Returns True if updated."""
+        self._append(np.asarray(s, dtype=np.float64), np.atleast_1d(np.asarray(u, dtype=np.float64)))
+        self.n_data += 1
+        n_transitions = len(self.buffer) - 1
+        if self.n_data <= self.params.n_thre or n_transitions < 1:
+            return False
+        lr, mu = self.params.learning_rate, self.params.momentum
+        for _ in range(self.params.n_epoch):
+            for start in range(0, n_transitions, self.params.n_batch):
+                loss, g = self._loss_and_grad(start, start + self.params.n_batch)
+                if not np.all(np.isfinite(g)):
+                    raise FloatingPointError(f"online PB update: gradient became {g} at sample {self.n_data}; "
+                                             "lower online.learning_rate")
+                self._momentum = g.copy() if self._momentum is None else mu * self._momentum + g
+                self._p = self._p - lr * self._momentum
+                self.last_loss = loss
+        self.updates += 1
+        return True

@@ -1,0 +1,41 @@
+"""One source for the names of runs and keys in the metric files.
+
+Every run name of E5-E7 and every key of the online and shoe metrics is built here,
+from params.yaml's values, and nowhere else: stages write under these names; claims,
+plots and tests read them back through the same functions.
+"""
+
+from __future__ import annotations
+
+BASELINE_RUNS = ("none", "pd1", "pd2", "pd_tuned")  # E5's controllers without a model
+
+
+def state_key(spine_deg: float, offset_deg: float) -> str:
+    """Key of a (spine, offset) body state in metrics/online.json, e.g. "-5_0.5"."""
+    return f"{spine_deg:g}_{offset_deg:g}"
+
+
+def wrong_pb_run(spine_deg: float, offset_deg: float) -> str:
+    """E6: the Proposed model with the p online adaptation reaches at (spine, offset),
+    e.g. "proposed_pb_m5_m0.5" for (-5, -0.5)."""
+    return f"proposed_pb_{spine_deg:g}_{offset_deg:g}".replace("-", "m")
+
+
+def cost_variant_run(c_f: float, c_u: float) -> str:
+    """E7: the Proposed model with loss weights (C_f, C_u), e.g. "proposed_cf0_cu3"."""
+    return f"proposed_cf{c_f:g}_cu{c_u:g}"
+
+
+def shoe_state_key(name: str) -> str:
+    """Key of an E8 state "<shoe>/<posture>" in metrics/shoes.json, e.g. "Hard-White_Z"."""
+    return name.replace("/", "_")
+
+
+def push_run_groups(methods, push) -> dict[str, list[str]]:
+    """The runs of each push experiment (E5, E6, E7) for collection ``methods`` and the
+    push section of params.yaml."""
+    return {
+        "E5": [*methods, *BASELINE_RUNS],
+        "E6": ["proposed", *(wrong_pb_run(*s) for s in push.wrong_pb_states_deg)],
+        "E7": [cost_variant_run(c_f, c_u) for c_f, c_u in push.cost_variants],
+    }

@@ -1,0 +1,54 @@
+"""Named seed streams: every random number of the study comes from one of these.
+
+A stream is ``numpy.random.SeedSequence([seed, stream key, *indices])``: the keys below
+are fixed (changing one changes every result drawn from it), and the indices say which
+run, body state or trial within the stream. Two streams never share a key, so e.g. the
+push trials of every controller are the same trials, and the tuning of PD never sees them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# stream name -> key. The collection streams use the method's index in
+# config.COLLECTION_METHODS as their key (E1), offset by 10 for E8's shoe collection.
+STREAMS = {
+    "collect": 0,  # + method index: E1, one sub-stream per body state
+    "collect_shoes": 10,  # + method index: E8's shoe x posture collection
+    "train": 100,  # one per training run (its index in params.yaml's train_runs)
+    "online": 200,  # E4: (method index, test state index)
+    "pd_tuning": 300,  # the push trials the tuned PD is searched on
+    "wrong_pb": 310,  # E6: online adaptation in the wrong body states
+    "push_trials": 400,  # E5-E7: the trials every controller meets
+    "shoes_online": 500,  # E8: online adaptation at the test states
+    "shoes_push": 600,  # E8: the push trials
+}
+
+
+def stream(seed: int, name: str, *indices: int) -> np.random.SeedSequence:
+    """The seed sequence of stream ``name`` (a key of :data:`STREAMS`) for ``indices``."""
+    if name not in STREAMS:
+        raise KeyError(f"unknown seed stream {name!r}; known: {sorted(STREAMS)}")
+    return np.random.SeedSequence([seed, STREAMS[name], *indices])
+
+
+def stream_seed(seed: int, name: str, *indices: int) -> int:
+    """One integer seed drawn from :func:`stream` (for an RNG, torch.manual_seed, ...)."""
+    return int(stream(seed, name, *indices).generate_state(1)[0])
+
+
+def collect_stream(seed: int, method_key: int, state: int) -> np.random.SeedSequence:
+    """The seed sequence of body state ``state`` of a collection whose key is ``method_key``
+    (see :func:`collection_key`)."""
+    return np.random.SeedSequence([seed, method_key, state])
+
+
+def collection_key(method_index: int, shoes: bool) -> int:
+    """The stream key of a collection: the method's index (E1), or 10 + it (E8's shoes)."""
+    return STREAMS["collect_shoes" if shoes else "collect"] + method_index
+
+
+def child_seeds(seed: int | np.random.SeedSequence, n: int) -> list[int]:
+    """``n`` independent integer seeds spawned from ``seed`` (e.g. robot noise and command policy)."""
+    parent = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    return [int(s.generate_state(1)[0]) for s in parent.spawn(n)]

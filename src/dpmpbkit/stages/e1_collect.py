@@ -1,0 +1,50 @@
+"""E1 (and E8's collection): drive the robot through a set of body states with one
+collection policy of the paper (section II-B) and save the samples."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..analysis.metrics import collect_metrics
+from ..config import COLLECTION_METHODS, CollectParams, RobotParams, ShoeExperimentParams, ShoeParams
+from ..data import Dataset
+from ..loops import collect
+from ..robot import shoe_body_state, shoe_state_names, sim_body_states
+from ..seeding import collection_key
+
+EXPERIMENTS = ("sim", "shoes")  # sim: the 9 body states of E1; shoes: the 12 shoe x posture states of E8
+
+
+@dataclass
+class CollectResult:
+    method: str
+    dataset: Dataset
+    metrics: dict  # falls, steps kept, character of the commands (collect_metrics)
+    control_period_s: float
+
+
+def run(method: str, experiment: str, seed: int, robot: RobotParams, shoes: dict[str, ShoeParams],
+        collect_params: CollectParams, shoe_experiment: ShoeExperimentParams, progress: bool = True) -> CollectResult:
+    """Collect with ``method`` in the body states of ``experiment`` ("sim" or "shoes")."""
+    if method not in COLLECTION_METHODS:
+        raise ValueError(f"unknown collection method {method!r}; choose from {COLLECTION_METHODS}")
+    if experiment not in EXPERIMENTS:
+        raise ValueError(f"unknown collection experiment {experiment!r}; choose from {EXPERIMENTS}")
+    if experiment == "sim":
+        states = sim_body_states(collect_params)
+    else:
+        states = [shoe_body_state(shoe_experiment, shoes, n) for n in shoe_state_names(shoe_experiment)]
+    key = collection_key(COLLECTION_METHODS.index(method), shoes=experiment == "shoes")
+    dataset = collect(method, states, robot, shoes, collect_params, seed, key, progress=progress)
+    return CollectResult(method, dataset, collect_metrics(dataset), robot.control_period_s)
+
+
+def figures(result: CollectResult) -> dict:
+    from ..analysis.plotting import plot_collection
+
+    return {"collection": plot_collection({result.method: result.dataset}, result.control_period_s)}
+
+
+def save(result: CollectResult, out_path: str | Path) -> None:
+    result.dataset.save(out_path)

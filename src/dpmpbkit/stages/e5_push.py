@@ -1,0 +1,134 @@
+"""E5-E7: push tests at (0, 0) with every controller on the same seeded trials.
+
+E5: the three DPMPB models (each with its trained p of the push state) against None,
+the paper's PD gains and a PD tuned by grid search on trials of its own seed. E6: the
+Proposed model with the wrong p that online adaptation reaches in other body states.
+E7: the Proposed model under the loss weightings of ``push.cost_variants``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.metrics import push_metrics, zmp_error
+from ..config import CollectParams, ControlParams, OnlineParams, PushParams, RobotParams, ShoeParams
+from ..control import HoldController, PDController, dpmpb_controller_factory
+from ..io import write_json
+from ..loops import PushRecord, adapt_online, push_test
+from ..model import OnlinePBAdapter, TrainedModel
+from ..names import cost_variant_run, push_run_groups, wrong_pb_run
+from ..robot import TENSION, BodyState
+from ..seeding import stream_seed
+
+
+@dataclass
+class PushResult:
+    records: dict[str, tuple[str, PushRecord]]  # run -> (description, raw trajectories)
+    metrics: dict[str, dict]  # run -> E_z, E_f, falls (push_metrics)
+    derived: dict  # the tuned PD's gains and search table, the wrong PBs of E6
+    groups: dict[str, list[str]]  # E5 / E6 / E7 -> runs
+    control_period_s: float
+
+
+def tune_pd(robot: RobotParams, shoes: dict[str, ShoeParams], push: PushParams, body: BodyState, seed: int,
+            progress: bool = True) -> dict:
+    """The strongest PD we can honestly make: grid search of (K_P, K_D) on push trials of their own seed.
+
+    Returns the best gains (fewest falls, then lowest mean E_z) and the table of every pair.
+    """
+    from tqdm.auto import tqdm
+
+    period = robot.control_period_s
+    table = []
+    for kp, kd in tqdm(list(itertools.product(push.pd_tuning_kp, push.pd_tuning_kd)), desc="tune PD",
+                       disable=not progress):
+        rec = push_test(robot, shoes, push, body, lambda: PDController(kp, kd, period), push.force_n,
+                        push.pd_tuning_trials, push.steps, seed)
+        table.append({"kp": kp, "kd": kd, "E_z": float(zmp_error(rec.s, rec.z_offset, rec.fall_step).mean()),
+                      "falls": rec.falls})
+    best = min(table, key=lambda r: (r["falls"], r["E_z"]))
+    return {"kp": best["kp"], "kd": best["kd"], "tuning_E_z": best["E_z"], "table": table}
+
+
+def controllers(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams,
+                online: OnlineParams, control: ControlParams, push: PushParams, model_dir: str | Path,
+                progress: bool = True) -> tuple[BodyState, dict, dict]:
+    """Every controller of E5-E7 as run -> (description, controller factory); also the body
+    pushed and what was derived on the way (tuned PD gains, the wrong PBs of E6)."""
+    period = robot.control_period_s
+    body = BodyState(push.body_state_deg[0], push.body_state_deg[1], 0.0, collect.shoe)
+    runs = {"none": ("None (theta_ref held)", HoldController)}
+    for name, (kp, kd) in (("pd1", push.pd1), ("pd2", push.pd2)):
+        runs[name] = (f"PD K_P={kp:g}, K_D={kd:g}", lambda kp=kp, kd=kd: PDController(kp, kd, period))
+    tuned = tune_pd(robot, shoes, push, body, stream_seed(seed, "pd_tuning"), progress=progress)
+    runs["pd_tuned"] = (f"tuned PD K_P={tuned['kp']:g}, K_D={tuned['kd']:g}",
+                        lambda: PDController(tuned["kp"], tuned["kd"], period))
+    derived = {"pd_tuned": tuned, "wrong_pb": {}}
+    trained = {m: TrainedModel.load(Path(model_dir) / f"{m}.pt") for m in {*collect.methods, "proposed"}}
+    for method in collect.methods:
+        t = trained[method]
+        runs[method] = (f"{method} model, p of {tuple(push.body_state_deg)}",
+                        dpmpb_controller_factory(t.model, t.pb_of(push.body_state_deg), control))
+    proposed = trained["proposed"]
+    for i, (spine, offset) in enumerate(push.wrong_pb_states_deg):
+        wrong_body = BodyState(spine, offset, 0.0, collect.shoe)
+        adapter = OnlinePBAdapter(proposed.model, np.zeros(proposed.pb.shape[1]), online)
+        path, _, _ = adapt_online(adapter, wrong_body, stream_seed(seed, "wrong_pb", i), online.control_steps, robot,
+                                  shoes, collect)
+        name = wrong_pb_run(spine, offset)
+        derived["wrong_pb"][name] = path[-1].tolist()
+        runs[name] = (f"proposed model, online p of ({spine:g}, {offset:g})",
+                      dpmpb_controller_factory(proposed.model, path[-1], control))
+    p0 = proposed.pb_of(push.body_state_deg)
+    for c_f, c_u in push.cost_variants:
+        variant = dataclasses.replace(control, c_f=c_f, c_u=c_u)
+        runs[cost_variant_run(c_f, c_u)] = (f"proposed, C_f={c_f:g}, C_l={variant.c_l:g}, C_u={c_u:g}",
+                                            dpmpb_controller_factory(proposed.model, p0, variant))
+    return body, runs, derived
+
+
+def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams, online: OnlineParams,
+        control: ControlParams, push: PushParams, model_dir: str | Path, progress: bool = True) -> PushResult:
+    """Every controller of E5-E7 on the same seeded push trials."""
+    import torch
+    from tqdm.auto import tqdm
+
+    torch.set_num_threads(1)
+    body, runs, derived = controllers(seed, robot, shoes, collect, online, control, push, model_dir, progress)
+    records, metrics = {}, {}
+    trial_seed = stream_seed(seed, "push_trials")  # the same trials for every controller
+    for name, (desc, factory) in tqdm(runs.items(), desc="push tests", disable=not progress):
+        rec = push_test(robot, shoes, push, body, factory, push.force_n, push.trials, push.steps, trial_seed)
+        records[name] = (desc, rec)
+        metrics[name] = push_metrics(rec, TENSION)
+    return PushResult(records, metrics, derived, push_run_groups(collect.methods, push), robot.control_period_s)
+
+
+FIGURES = {"E5": "sim_control1", "E6": "sim_control2", "E7": "sim_control3"}
+
+
+def figures(result: PushResult) -> dict:
+    from ..analysis.plotting import plot_push_comparison
+
+    return {FIGURES[key]: plot_push_comparison({n: result.records[n] for n in names}, result.metrics,
+                                               result.control_period_s, show_tension=(key == "E7"))
+            for key, names in result.groups.items()}
+
+
+def save(result: PushResult, record_dir: str | Path, figure_paths: dict, metrics_path: str | Path,
+         derived_path: str | Path) -> None:
+    """Raw records (record_dir/<run>.npz), metrics, the derived setup and the three figures
+    (``figure_paths``: sim_control1/2/3 -> path)."""
+    from ..analysis.plotting import save_figure
+
+    for name, (_, rec) in result.records.items():
+        rec.save(Path(record_dir) / f"{name}.npz")
+    write_json(metrics_path, result.metrics)
+    write_json(derived_path, result.derived)
+    for name, fig in figures(result).items():
+        save_figure(fig, figure_paths[name])

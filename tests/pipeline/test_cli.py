@@ -1,0 +1,63 @@
+"""The command line runs the same functions as the notebooks, end to end on tiny params."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from dpmpbkit.analysis import push_metrics
+from dpmpbkit.cli import main
+from dpmpbkit.loops import PushRecord
+from dpmpbkit.robot import TENSION
+
+
+def run(*args, cwd):
+    out = subprocess.run([sys.executable, "-m", "dpmpbkit", *args], cwd=cwd, capture_output=True, text=True)
+    return out.returncode, out.stdout, out.stderr
+
+
+@pytest.fixture(scope="module")
+def tiny(params_dict, tmp_path_factory):
+    work = tmp_path_factory.mktemp("cli")
+    data = dict(params_dict)
+    data["robot"] = dict(data["robot"], settle_s=0.5)
+    data["collect"] = dict(data["collect"], steps_per_state=12, spine_pitch_deg=[0.0], ankle_offset_deg=[0.0, 5.0])
+    data["train"] = dict(data["train"], epochs=1, sequence_length=4, window_stride=2, holdout_block=4)
+    data["control"] = dict(data["control"], n_epoch=1, n_step=3)
+    (work / "params.yaml").write_text(yaml.safe_dump(data))
+    assert run("collect", "proposed", "--out", "d.npz", "--quiet", cwd=work)[0] == 0
+    code, out, err = run("train", "proposed", "--data", "d.npz", "--out", "m.pt", "--quiet", cwd=work)
+    assert code == 0, err
+    assert {"mse_1step", "mse_6step"} <= set(json.loads(out))
+    return work
+
+
+def test_help_lists_the_subcommands(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    for sub in ("check-params", "collect", "train", "push", "bench"):
+        assert sub in text
+
+
+def test_push_with_the_dpmpb_controller_prints_metrics_from_the_saved_trajectories(tiny):
+    code, out, err = run("push", "--controller", "dpmpb", "--model", "m.pt", "--pb-state", "0,5", "--offset", "5",
+                         "--trials", "2", "--steps", "3", "--force", "10", "--out", "rec.npz", "--quiet", cwd=tiny)
+    assert code == 0, err
+    result = json.loads(out)
+    assert result["controller"] == "dpmpb" and result["pb_source"] == "trained p of (0.0, 5.0)"
+    again = push_metrics(PushRecord.load(tiny / "rec.npz"), TENSION)
+    assert result["E_z"] == pytest.approx(again["E_z"]) and result["falls"] == again["falls"]
+
+
+def test_bad_controller_arguments_are_clear_errors(tiny):
+    code, _, err = run("push", "--controller", "pd", "--kp", "0.01", cwd=tiny)
+    assert code == 2 and "--kd" in err
+    code, _, err = run("push", "--controller", "dpmpb", "--model", "m.pt", "--pb-state", "5,5", cwd=tiny)
+    assert code == 2 and "not one of the trained states" in err
+    code, _, err = run("push", "--controller", "dpmpb", "--model", "missing.pt", "--pb-online", cwd=tiny)
+    assert code == 2 and "does not exist" in err
+    code, _, err = run("push", "--shoe", "Flip-Flop", cwd=tiny)
+    assert code == 2 and "Flip-Flop" in err

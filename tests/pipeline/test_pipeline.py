@@ -1,0 +1,99 @@
+"""The whole DVC pipeline (every stage, papermill-executed notebooks) on small params."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import PARAMS, ROOT
+from dpmpbkit.names import push_run_groups, shoe_state_key, state_key
+
+pytestmark = pytest.mark.slow
+
+SMALL = {
+    "robot": {"settle_s": 0.5},
+    "collect": {"steps_per_state": 12, "spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 5.0]},
+    "train": {"epochs": 2, "sequence_length": 4, "window_stride": 2, "holdout_block": 4},
+    "online": {"n_thre": 3, "n_max": 3, "n_batch": 3, "online_steps": 2},
+    "control": {"n_step": 3, "n_epoch": 1, "n_batch": 2},
+    "push": {"trials": 1, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0], "pd_tuning_kd": [0.0],
+             "pd_tuning_trials": 1},
+}
+
+
+def small_params(params_dict: dict) -> dict:
+    data = dict(params_dict)
+    for section, changes in SMALL.items():
+        data[section] = dict(data[section], **changes)
+    return data
+
+
+@pytest.fixture(scope="module")
+def pipeline(params_dict, tmp_path_factory):
+    """A copy of the project with small params, reproduced by `dvc repro`."""
+    work = tmp_path_factory.mktemp("pipeline")
+    for name in ("dvc.yaml", "notebooks", "src"):
+        src = ROOT / name
+        dst = work / name
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        if src.is_dir():
+            shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+        else:
+            shutil.copy(src, dst)
+    (work / "params.yaml").write_text(yaml.safe_dump(small_params(params_dict)))
+    dvc = [sys.executable, "-m", "dvc"]
+    subprocess.run(["git", "init", "-q"], cwd=work, check=True)
+    subprocess.run(dvc + ["init", "-f", "-q"], cwd=work, check=True)
+    shutil.copy(ROOT / ".dvc/config", work / ".dvc/config")  # analytics off, as committed
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    run = subprocess.run(dvc + ["repro"], cwd=work, capture_output=True, text=True, env=env)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    return work
+
+
+def test_every_stage_writes_its_outputs(pipeline):
+    for fig in ("sim_collect", "sim_pb_map", "sim_pb", "sim_control1", "sim_control2", "sim_control3",
+                "act_pb", "act_control"):
+        assert (pipeline / f"figures/{fig}.png").stat().st_size > 5_000, fig
+    for run in ("random", "gradual", "proposed", "proposed_nopb", "shoes"):
+        assert (pipeline / f"data/models/{run}.pt").exists()
+        assert (pipeline / f"metrics/curves/train_{run}.csv").read_text().startswith("epoch,train_mse")
+    assert len(list((pipeline / "data/push").glob("*.npz"))) == 12
+    assert len(list((pipeline / "data/push_shoes").glob("*.npz"))) == 4
+
+
+def test_metric_files_have_the_named_keys(pipeline):
+    def read(name):
+        return json.loads((pipeline / f"metrics/{name}.json").read_text())
+
+    train = read("train")
+    assert set(train) == {"random", "gradual", "proposed", "proposed_nopb"}  # E8's model is not an E2 run
+    assert {"mse_1step", "mse_6step"} <= set(train["proposed"])
+    assert set(read("pb")["proposed"]) >= {"procrustes_disparity"}
+    online = read("online")
+    assert set(online) == {"random", "gradual", "proposed"}
+    tests = [state_key(*s) for s in PARAMS.online.test_states_deg]
+    assert set(online["proposed"]) == set(tests)
+    assert {"state_error_deg", "dist_to_nearest_trained_pb"} <= set(online["proposed"][tests[0]])
+    control = read("control")
+    assert set(control) == {n for names in push_run_groups(PARAMS.collect.methods, PARAMS.push).values() for n in names}
+    assert len(control) == 12
+    for m in control.values():
+        assert set(m) == {"E_z", "E_z_std", "E_f", "E_f_std", "falls", "trials"}
+    shoes = read("shoes")
+    assert {"silhouette_by_shoe", "online", "pushes"} <= set(shoes)
+    e = PARAMS.shoe_experiment
+    assert set(shoes["online"]) == {shoe_state_key(n) for n in e.online_tests}
+    assert set(shoes["online"][shoe_state_key("Hard-White/Z")]["dist_to_shoe"]) == set(e.train_shoes)
+    assert set(shoes["pushes"]) == {shoe_state_key(p[0]) for p in e.pushes}
+
+
+def test_a_second_repro_has_nothing_to_do(pipeline):
+    run = subprocess.run([sys.executable, "-m", "dvc", "status"], cwd=pipeline, capture_output=True, text=True)
+    assert run.returncode == 0
+    assert "up to date" in run.stdout, run.stdout

@@ -1,0 +1,74 @@
+"""The claims table follows the metrics: a claim holds only when every seed's numbers say so."""
+
+import copy
+
+from conftest import PARAMS
+from dpmpbkit.analysis.claims import evaluate_claims, render_markdown
+from dpmpbkit.multiseed import BEGIN, END, write_claims
+
+from dpmpbkit.names import cost_variant_run, wrong_pb_run
+
+WRONG = PARAMS.push.wrong_pb_states_deg
+BASE, CU10, CF1 = cost_variant_run(0, 3), cost_variant_run(0, 10), cost_variant_run(1, 3)
+
+
+def run(ez_proposed=0.2, ez_none=0.35):
+    control = {name: {"E_z": 0.4, "E_z_std": 0.01, "E_f": 100.0, "falls": 0, "trials": 5}
+               for name in ("pd1", "pd2", "pd_tuned", "random", "gradual", *(wrong_pb_run(*s) for s in WRONG))}
+    control["none"] = {"E_z": ez_none, "E_z_std": 0.01, "E_f": 100.0, "trials": 5}
+    control["proposed"] = {"E_z": ez_proposed, "E_z_std": 0.01, "E_f": 100.0, "trials": 5}
+    control[BASE] = {"E_z": ez_proposed, "E_z_std": 0.01, "E_f": 100.0, "E_f_std": 5.0, "trials": 5}
+    control[CF1] = {"E_z": ez_proposed, "E_z_std": 0.01, "E_f": 70.0, "E_f_std": 5.0, "trials": 5}
+    control[CU10] = {"E_z": 0.3, "E_z_std": 0.01, "E_f": 90.0, "trials": 5}
+    return {
+        "collect": {"random": {"command_step_growth": 1.0, "command_step_modulation": 0.3},
+                    "gradual": {"command_step_growth": 2.5, "command_step_modulation": 0.3},
+                    "proposed": {"command_step_growth": 2.6, "command_step_modulation": 0.7}},
+        "pb": {"random": {"procrustes_disparity": 0.6}, "gradual": {"procrustes_disparity": 0.4},
+               "proposed": {"procrustes_disparity": 0.2}},
+        "online": {m: {"a": {"state_error_deg": e}} for m, e in (("random", 5), ("gradual", 3), ("proposed", 1))},
+        "control": control,
+    }
+
+
+def verdicts(runs):
+    return {r.claim.split()[0]: r.verdict for r in evaluate_claims(runs, WRONG)}
+
+
+def test_claims_hold_when_the_numbers_say_so():
+    v = verdicts([run(), run()])
+    for c in ("C1", "C2", "C3", "C4", "C6", "C7", "C8", "C9"):
+        assert v[c] == "holds (2/2 seeds)", c
+    assert v["C10"] == "not measured"
+
+
+def test_shoe_claim_needs_every_part():
+    push = {"none": {"E_z": 0.35, "E_z_std": 0.01, "trials": 5}, "proposed": {"E_z": 0.30, "E_z_std": 0.01, "trials": 5}}
+    shoes = {"silhouette_by_shoe": 0.5,
+             "online": {"Soft-Pink_U": {"dist_to_matching_trained_pb": 0.1, "start_dist_to_matching_trained_pb": 1.0},
+                        "Hard-White_Z": {"nearest_shoe": "Hard-Bare"}},
+             "pushes": {"Hard-Bare_Z": push, "Soft-Pink_Z": push}}
+    assert verdicts([dict(run(), shoes=shoes)])["C10"] == "holds"
+    worse = copy.deepcopy(shoes)
+    worse["online"]["Hard-White_Z"]["nearest_shoe"] = "Soft-Pink"
+    assert verdicts([dict(run(), shoes=worse)])["C10"] == "does not hold"
+
+
+def test_one_contrary_seed_breaks_a_claim():
+    bad = run(ez_proposed=0.5)
+    v = verdicts([run(), bad])
+    assert v["C4"] == "does not hold (1/2 seeds)"
+    close = run(ez_proposed=0.345)  # below None, but inside the trial-to-trial spread
+    assert verdicts([close])["C4"] == "does not hold"
+    swapped = copy.deepcopy(run())
+    swapped["pb"]["proposed"]["procrustes_disparity"] = 0.9
+    assert verdicts([swapped])["C2"] == "does not hold"
+
+
+def test_table_is_written_into_the_readme_block(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{BEGIN}\nold table\n{END}\nrest\n")
+    text = write_claims({0: run(), 1: run()}, WRONG, tmp_path / "claims.md", readme)
+    body = readme.read_text()
+    assert "old table" not in body and text in body and body.endswith("rest\n")
+    assert "seeds 0, 1" in render_markdown(evaluate_claims([run()], WRONG), [0, 1])
