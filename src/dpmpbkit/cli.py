@@ -8,9 +8,58 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import signal
 import sys
+from pathlib import Path
 
 from .config import COLLECTION_METHODS, ConfigError, load_params
+
+# flag -> the params.yaml key whose value (and rule) it takes
+FLAG_KEYS = {"force": "push.force_n", "duration": "push.duration_s", "link": "push.link", "trials": "push.trials",
+             "steps": "push.steps", "c_f": "control.c_f", "c_l": "control.c_l", "c_u": "control.c_u", "seed": "seed",
+             "shoe": "collect.shoe"}
+
+
+class Terminated(BaseException):
+    """SIGTERM arrived."""
+
+
+def _params(args):
+    """params.yaml with the flags of FLAG_KEYS that were given; a value breaking the key's rule
+    is named by its flag: ``--force -5.0: must be >= 0 (the rule of push.force_n)``."""
+    given = {key: getattr(args, flag) for flag, key in FLAG_KEYS.items() if getattr(args, flag, None) is not None}
+    try:
+        return load_params(args.params, given)
+    except ConfigError as exc:
+        text = str(exc)
+        for flag, key in FLAG_KEYS.items():
+            if key in given and (text.startswith(key + ":") or text.startswith(key + "[")):
+                rule = text.split(":", 1)[1].strip()
+                raise ConfigError(f"--{flag.replace('_', '-')} {given[key]}: {rule} (the rule of {key})") from None
+        raise
+
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def _existing(path: str | None, what: str) -> None:
+    if path is not None and not Path(path).exists():
+        raise FileNotFoundError(f"{what} {path} does not exist")
+
+
+def _writable(path: str | None, flag: str) -> None:
+    """The folder of an output file exists and can be written, checked before any work."""
+    if path is None:
+        return
+    folder = Path(path).parent
+    if not folder.is_dir() or not os.access(folder, os.W_OK):
+        raise ValueError(f"{flag} {path}: cannot write there (the folder {folder} must exist and be writable)")
 
 
 def _cmd_check_params(args) -> int:
@@ -23,6 +72,7 @@ def _cmd_collect(args) -> int:
     from .stages import e1_collect
 
     p = load_params(args.params)
+    _writable(args.out, "--out")
     result = e1_collect.run(args.method, args.experiment, p.seed, p.robot, p.shoes, p.collect, p.shoe_experiment,
                             progress=not args.quiet)
     e1_collect.save(result, args.out)
@@ -34,6 +84,9 @@ def _cmd_train(args) -> int:
     from .stages import e2_train
 
     p = load_params(args.params)
+    _existing(args.data, "data file")
+    _writable(args.out, "--out")
+    _writable(args.curve, "--curve")
     if args.run not in p.train_runs:
         raise ValueError(f"unknown training run {args.run!r}; params.yaml's train_runs has {sorted(p.train_runs)}")
     curve = args.curve or str(args.out) + ".curve.csv"
@@ -49,6 +102,8 @@ def _pair(text: str) -> tuple[float, float]:
         a, b = (float(x) for x in text.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected two numbers as SPINE,OFFSET, got {text!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise argparse.ArgumentTypeError(f"expected two finite numbers as SPINE,OFFSET, got {text!r}")
     return a, b
 
 
@@ -93,26 +148,25 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
 
 
 def _cmd_push(args) -> int:
-    import dataclasses
-
     from .analysis.metrics import push_metrics
     from .loops import push_test
-    from .robot import TENSION, BodyState
+    from .robot import LINKS, TENSION, BodyState, check_body_state
 
-    p = load_params(args.params)
-    push = p.push
-    shoe = p.collect.shoe if args.shoe is None else args.shoe
-    force = push.force_n if args.force is None else args.force
-    duration = push.duration_s if args.duration is None else args.duration
-    link = push.link if args.link is None else args.link
-    trials = push.trials if args.trials is None else args.trials
-    steps = push.steps if args.steps is None else args.steps
-    seed = p.seed if args.seed is None else args.seed
-    if shoe not in p.shoes:
-        raise ConfigError(f"--shoe: unknown shoe {shoe!r}; params.yaml has {sorted(p.shoes)}")
-    body = BodyState(args.spine, args.offset, args.elbow, shoe)
-    control = dataclasses.replace(p.control, **{k: v for k, v in
-                                  (("c_f", args.c_f), ("c_l", args.c_l), ("c_u", args.c_u)) if v is not None})
+    if args.shoe is not None:
+        shoes = load_params(args.params).shoes
+        if args.shoe not in shoes:
+            raise ConfigError(f"--shoe {args.shoe}: unknown shoe (params.yaml's shoes are {', '.join(shoes)})")
+    p = _params(args)
+    push, control = p.push, p.control
+    force, duration, link, trials, steps, seed = (push.force_n, push.duration_s, push.link, push.trials, push.steps,
+                                                  p.seed)
+    if link not in LINKS:
+        raise ValueError(f"--link {link}: no such link (the robot's links are {', '.join(LINKS)})")
+    check_body_state(args.spine, args.offset, args.elbow)
+    if args.controller == "dpmpb":
+        _existing(args.model, "model file")
+    _writable(args.out, "--out")
+    body = BodyState(args.spine, args.offset, args.elbow, p.collect.shoe)
     factory, info = controller_factory(p, args.controller, body, args.kp, args.kd, args.model, args.pb_state,
                                        args.pb_online, control, seed=seed)
     record = push_test(p.robot, p.shoes, push, body, factory, force, trials, steps, seed, duration_s=duration,
@@ -175,8 +229,15 @@ def _cmd_compile(args) -> int:
     return 0
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """Bad arguments: one line ``error: ...`` and status 2 (no usage dump)."""
+
+    def error(self, message):
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m dpmpbkit", description=__doc__)
+    parser = _OneLineParser(prog="python -m dpmpbkit", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("check-params", help="validate a params.yaml and exit")
@@ -204,16 +265,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("push", help="a push test on any body state with any controller; prints the metrics as JSON")
     p.add_argument("--params", default="params.yaml")
-    p.add_argument("--spine", type=float, default=0.0, help="spine pitch theta_s-p [deg]")
-    p.add_argument("--offset", type=float, default=0.0, help="ankle calibration offset theta^offset_a-p [deg]")
-    p.add_argument("--elbow", type=float, default=0.0, help="elbow pitch theta_e-p [deg]")
+    p.add_argument("--spine", type=_finite, default=0.0, help="spine pitch theta_s-p [deg]")
+    p.add_argument("--offset", type=_finite, default=0.0, help="ankle calibration offset theta^offset_a-p [deg]")
+    p.add_argument("--elbow", type=_finite, default=0.0, help="elbow pitch theta_e-p [deg]")
     p.add_argument("--shoe", help="a shoe of params.yaml (default: collect.shoe)")
     p.add_argument("--force", type=float, help="push force [N] (default: push.force_n)")
     p.add_argument("--duration", type=float, help="push duration [s] (default: push.duration_s)")
     p.add_argument("--link", help="the link pushed: chest, torso, pelvis, ... (default: push.link)")
     p.add_argument("--controller", choices=["none", "pd", "dpmpb"], default="none")
-    p.add_argument("--kp", type=float, help="pd: K_P [rad/m]")
-    p.add_argument("--kd", type=float, help="pd: K_D [rad/(m/s)]")
+    p.add_argument("--kp", type=_finite, help="pd: K_P [rad/m]")
+    p.add_argument("--kd", type=_finite, help="pd: K_D [rad/(m/s)]")
     p.add_argument("--model", help="dpmpb: a trained model file, e.g. data/models/proposed.pt")
     p.add_argument("--pb-state", type=_pair, metavar="SPINE,OFFSET", help="dpmpb: use the trained p of this state")
     p.add_argument("--pb-online", action="store_true", help="dpmpb: adapt p online from 0 in this body state first")
@@ -249,10 +310,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum, frame):
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run a subcommand. Bad input: one line ``error: ...`` and status 2, before anything is
+    written; Ctrl-C: status 130, SIGTERM: 143 (every output is written atomically, so an
+    interrupted run leaves nothing half-written)."""
     args = build_parser().parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
     except (ConfigError, FileNotFoundError, ValueError, RuntimeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("error: interrupted (Ctrl-C); nothing half-written was left", file=sys.stderr)
+        return 130
+    except Terminated:
+        print("error: terminated (SIGTERM); nothing half-written was left", file=sys.stderr)
+        return 143
+    finally:
+        signal.signal(signal.SIGTERM, previous)

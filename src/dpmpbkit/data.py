@@ -13,8 +13,33 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import read_npz, write_npz
+from .io import FileFormatError, read_npz, write_npz
 from .robot import STATE_LABELS, BodyState
+
+
+DATASET_ARRAYS = ("s", "u", "state_index", "segment", "falls", "diverged", "spine_pitch_deg", "ankle_offset_deg",
+                  "elbow_pitch_deg", "shoe")
+
+
+def _check_shapes(path, z: dict) -> None:
+    """A data file's arrays fit together, or FileFormatError says which do not."""
+    s, u = z["s"], z["u"]
+    n_states = len(z["spine_pitch_deg"])
+    problems = []
+    if s.ndim != 2 or u.ndim != 2 or len(u) != len(s):
+        problems.append(f"s {s.shape} and u {u.shape} must be (T, N_s) and (T, N_u)")
+    for k in ("state_index", "segment"):
+        if z[k].shape != (len(s),):
+            problems.append(f"{k} {z[k].shape} must be ({len(s)},)")
+    for k in ("falls", "diverged", "ankle_offset_deg", "elbow_pitch_deg", "shoe"):
+        if z[k].shape != (n_states,):
+            problems.append(f"{k} {z[k].shape} must be ({n_states},), one per body state")
+    if not problems and len(s) and not (0 <= z["state_index"].min() and z["state_index"].max() < n_states):
+        problems.append("state_index points outside the body states")
+    if not problems and not np.isfinite(s).all():
+        problems.append("s holds NaN or infinite values")
+    if problems:
+        raise FileFormatError(f"{path}: not a dpmpbkit data file ({problems[0]})")
 
 
 @dataclass
@@ -23,7 +48,8 @@ class Dataset:
 
     Arrays have one row per sample: ``s`` (T, N_s), ``u`` (T, N_u), ``state_index`` (T,)
     into ``body_states``, ``segment`` (T,), a running id that changes at every body state
-    and every fall. ``falls`` counts the falls per body state.
+    and every fall. ``falls`` counts the falls per body state, ``diverged`` the diverged
+    simulations (each reset like a fall, counted apart).
     """
 
     s: np.ndarray
@@ -32,6 +58,7 @@ class Dataset:
     segment: np.ndarray
     body_states: list[BodyState]
     falls: np.ndarray
+    diverged: np.ndarray
 
     @property
     def n_states(self) -> int:
@@ -83,6 +110,7 @@ class Dataset:
             state_index=self.state_index,
             segment=self.segment,
             falls=self.falls,
+            diverged=self.diverged,
             state_labels=np.array(STATE_LABELS),
             spine_pitch_deg=np.array([b.spine_pitch_deg for b in self.body_states]),
             ankle_offset_deg=np.array([b.ankle_offset_deg for b in self.body_states]),
@@ -93,9 +121,10 @@ class Dataset:
 
     @classmethod
     def load(cls, path: str | Path) -> "Dataset":
-        z = read_npz(path, "collected data", "collect")
+        z = read_npz(path, "data", "collect", required=DATASET_ARRAYS)
+        _check_shapes(path, z)
         states = [
             BodyState(float(sp), float(off), float(el), str(sh))
             for sp, off, el, sh in zip(z["spine_pitch_deg"], z["ankle_offset_deg"], z["elbow_pitch_deg"], z["shoe"])
         ]
-        return cls(z["s"], z["u"], z["state_index"], z["segment"], states, z["falls"])
+        return cls(z["s"], z["u"], z["state_index"], z["segment"], states, z["falls"], z["diverged"])

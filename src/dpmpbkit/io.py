@@ -13,6 +13,11 @@ import tempfile
 from pathlib import Path
 
 
+class FileFormatError(ValueError):
+    """An input file that is not what it should be (corrupt, truncated, another kind of file);
+    the message names the file and why."""
+
+
 def _write_atomically(path: str | Path, write, binary: bool = False) -> None:
     """Call ``write(file)`` on a temporary file beside ``path``, then move it into place."""
     path = Path(path)
@@ -64,15 +69,30 @@ def write_npz(path: str | Path, arrays: dict) -> None:
     _write_atomically(path, lambda fh: np.savez(fh, **arrays), binary=True)
 
 
-def read_npz(path: str | Path, what: str, stage: str) -> dict:
-    """All arrays of an .npz, or a clear error naming the DVC stage that makes it."""
+def read_npz(path: str | Path, what: str, stage: str, required: tuple[str, ...] = ()) -> dict:
+    """All arrays of an .npz (no pickled objects), or a clear error naming the file, or the DVC
+    stage that makes it; ``required`` arrays must be there."""
+    import zipfile
+
     import numpy as np
 
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{what} {path} does not exist; run the {stage} stage first (dvc repro {stage})")
-    with np.load(path) as z:
-        return {k: z[k] for k in z.files}
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise FileFormatError(f"{path}: not a dpmpbkit {what} file ({_first_line(exc)})") from None
+    missing = [k for k in required if k not in arrays]
+    if missing:
+        raise FileFormatError(f"{path}: not a dpmpbkit {what} file (no array {', '.join(missing)})")
+    return arrays
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return (text[0] if text else type(exc).__name__)[:200]
 
 
 def write_torch(path: str | Path, obj) -> None:
@@ -105,7 +125,10 @@ def read_torch(path: str | Path, what: str, stage: str):
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{what} {path} does not exist; run the {stage} stage first (dvc repro {stage})")
-    return torch.load(path, weights_only=True)
+    try:
+        return torch.load(path, weights_only=True)
+    except Exception as exc:  # torch raises many kinds (unpickling, zip reader, weights_only refusals)
+        raise FileFormatError(f"{path}: not a dpmpbkit {what} ({_first_line(exc)})") from None
 
 
 def write_figure(path: str | Path, fig, dpi: int = 120) -> None:

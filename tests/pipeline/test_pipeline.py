@@ -84,7 +84,8 @@ def test_metric_files_have_the_named_keys(pipeline):
     assert set(control) == {n for names in push_run_groups(PARAMS.collect.methods, PARAMS.push).values() for n in names}
     assert len(control) == 12
     for m in control.values():
-        assert set(m) == {"E_z", "E_z_std", "E_f", "E_f_std", "falls", "trials"}
+        assert set(m) == {"E_z", "E_z_std", "E_f", "E_f_std", "falls", "diverged", "trials"}
+        assert m["diverged"] == 0
     shoes = read("shoes")
     assert {"silhouette_by_shoe", "online", "pushes"} <= set(shoes)
     e = PARAMS.shoe_experiment

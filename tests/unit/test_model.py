@@ -34,7 +34,8 @@ def synthetic(steps=200, seed=0, gains=GAINS):
     u = np.concatenate([p[1] for p in parts])
     k = np.repeat(np.arange(len(gains)), steps)
     states = [BodyState(0.0, float(g), 0.0, "Hard-Bare") for g in gains]  # the gain stands in for the offset
-    return Dataset(s, u, k, k.copy(), states, np.zeros(len(gains), dtype=np.int64))
+    none = np.zeros(len(gains), dtype=np.int64)
+    return Dataset(s, u, k, k.copy(), states, none, none.copy())
 
 
 def train_params(**changes):

@@ -12,7 +12,7 @@ ZMP_BOUND_M = max(abs(x) for x in PAD_X)
 
 
 def collect_metrics(dataset: Dataset, window: int = 10) -> dict:
-    """E1: falls, kept transitions (steps usable for training) and the character of the commands.
+    """E1: falls, diverged simulations (reset like a fall, counted apart), kept transitions (steps usable for training) and the character of the commands.
 
     ``command_step_growth``: mean |theta_ref step| in the last third of every body
     state's steps over that in the first third (1: as strong throughout; > 1: grows).
@@ -39,6 +39,7 @@ def collect_metrics(dataset: Dataset, window: int = 10) -> dict:
     q20, q80 = np.percentile(windows, [20, 80]) if windows else (np.nan, np.nan)
     return {
         "falls": int(dataset.falls.sum()),
+        "diverged": int(dataset.diverged.sum()),
         "steps": int(dataset.transition_mask().sum()),
         "command_step_growth": float(late_mean / early_mean) if early_mean > 0 else float("nan"),
         "command_step_modulation": float(1 - q20 / q80) if q80 > 0 else float("nan"),
@@ -68,13 +69,17 @@ def tension_change(s, tension: slice) -> float:
     """E_f: RMS over all trials and control steps of ||f_t - f_(t-1)||_2 (N), steps after a fall left out."""
     f = np.asarray(s, dtype=float)[:, :, tension]
     sq = np.sum(np.diff(f, axis=1) ** 2, axis=2)
+    if not np.isfinite(sq).any():  # every trial fell before a second reading
+        return float("nan")
     return float(np.sqrt(np.nanmean(sq)))
 
 
 def push_metrics(record, tension: slice) -> dict:
     """E_z (mean and standard deviation over trials), E_f (over all trials, and the standard
-    deviation of the per-trial values), falls and trials of one push test."""
+    deviation of the per-trial values), falls (diverged simulations included), diverged and
+    trials of one push test."""
     ez = zmp_error(record.s, record.z_offset, record.fall_step)
     ef_trials = [tension_change(record.s[i : i + 1], tension) for i in range(len(record.s))]
     return {"E_z": float(ez.mean()), "E_z_std": float(ez.std()), "E_f": tension_change(record.s, tension),
-            "E_f_std": float(np.std(ef_trials)), "falls": record.falls, "trials": int(len(record.s))}
+            "E_f_std": float(np.std(ef_trials)), "falls": record.falls, "diverged": int(np.sum(record.diverged)),
+            "trials": int(len(record.s))}

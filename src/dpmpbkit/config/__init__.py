@@ -8,11 +8,11 @@ Units follow the paper: a key ending in ``_deg`` is in degrees, ``_rad`` in radi
 the code converts to SI at the point of use.
 """
 
-from .loading import load_params, params_from_dict
+from .loading import load_params, params_from_dict, read_params_dict
 from .sections import (COLLECTION_METHODS, CollectParams, ConfigError, ControlParams, ModelParams, NoiseParams,
                        OnlineParams, Params, PushParams, RobotParams, ShoeExperimentParams, ShoeParams, TrainParams,
                        TrainRunParams)
 
-__all__ = ["load_params", "params_from_dict", "ConfigError", "COLLECTION_METHODS", "Params", "RobotParams",
+__all__ = ["load_params", "params_from_dict", "read_params_dict", "ConfigError", "COLLECTION_METHODS", "Params", "RobotParams",
            "NoiseParams", "ShoeParams", "CollectParams", "ModelParams", "TrainParams", "TrainRunParams",
            "OnlineParams", "ControlParams", "PushParams", "ShoeExperimentParams"]

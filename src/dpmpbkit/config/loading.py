@@ -81,11 +81,33 @@ def params_from_dict(data: dict) -> Params:
     return _build(Params, data)
 
 
-def load_params(path: str | Path = "params.yaml") -> Params:
-    """Read and validate ``params.yaml``. Raises ConfigError naming the bad key."""
+def load_params(path: str | Path = "params.yaml", overrides: dict[str, object] | None = None) -> Params:
+    """Read and validate ``params.yaml``. Raises ConfigError naming the bad key.
+
+    ``overrides`` ({"push.force_n": 10.0, ...}) replace single values before validation, so
+    they meet the same rules (the command line's flags)."""
+    data = read_params_dict(path)
+    for key, value in (overrides or {}).items():
+        node = data
+        *parents, leaf = key.split(".")
+        for name in parents:
+            node = node.setdefault(name, {}) if isinstance(node, dict) else node
+        if isinstance(node, dict):
+            node[leaf] = value
+    return params_from_dict(data)
+
+
+def read_params_dict(path: str | Path = "params.yaml") -> dict:
+    """The mapping in a params file as YAML reads it (not validated); a syntax error is a
+    ConfigError ``<file>:<line>:<column>: <what the parser says>``."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"params file {path} does not exist")
-    with path.open() as fh:
-        data = yaml.safe_load(fh)
-    return params_from_dict(data or {})
+    try:
+        with path.open() as fh:
+            data = yaml.safe_load(fh)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{path}:{mark.line + 1}:{mark.column + 1}" if mark is not None else str(path)
+        raise ConfigError(f"{where}: {getattr(exc, 'problem', None) or exc}") from None
+    return data if data is not None else {}

@@ -31,6 +31,7 @@ def collect(method: str, body_states: list[BodyState], robot: RobotParams, shoes
     state_index = np.empty(n, dtype=np.int64)
     segment = np.empty(n, dtype=np.int64)
     falls = np.zeros(len(body_states), dtype=np.int64)
+    diverged = np.zeros(len(body_states), dtype=np.int64)
     bar = tqdm(total=n, desc=f"collect {method}", disable=not progress, unit="step")
     state = {"segment": -1, "new": True}
     for k, body in enumerate(body_states):
@@ -46,11 +47,11 @@ def collect(method: str, body_states: list[BodyState], robot: RobotParams, shoes
             s[i], u[i, 0], state_index[i], segment[i] = obs, theta, k, state["segment"]
             bar.update(1)
 
-        def on_fall(t, k=k, policy=policy):
-            falls[k] += 1
+        def on_fall(t, k=k, policy=policy, humanoid=humanoid):
+            (diverged if humanoid.diverged else falls)[k] += 1
             state["new"] = True
             policy.restart_command()
 
         drive(humanoid, humanoid.reset(), steps, lambda obs, policy=policy: policy.next(), on_sample, on_fall)
     bar.close()
-    return Dataset(s, u, state_index, segment, list(body_states), falls)
+    return Dataset(s, u, state_index, segment, list(body_states), falls, diverged)

@@ -29,7 +29,8 @@ class PushRecord:
     ``s`` (trials, steps + 1, N_s): the state when the push starts, then after every
     control step; ``u`` (trials, steps): the commands; ``z_offset`` (trials, 2): the
     standing ZMP; ``fall_step`` (trials,): the control step after which the robot had
-    fallen, or -1. From a fall to the end of the trial, s and u are NaN.
+    fallen, or -1; ``diverged`` (trials,): the fall was a diverged simulation (counted as a
+    fall from that step). From a fall to the end of the trial, s and u are NaN.
     """
 
     s: np.ndarray
@@ -37,6 +38,7 @@ class PushRecord:
     z_offset: np.ndarray
     fall_step: np.ndarray
     push_delay_s: np.ndarray
+    diverged: np.ndarray
     info: dict = field(default_factory=dict)
 
     @property
@@ -46,12 +48,12 @@ class PushRecord:
     def save(self, path: str | Path) -> None:
         """Write the record as .npz atomically."""
         write_npz(path, dict(s=self.s, u=self.u, z_offset=self.z_offset, fall_step=self.fall_step,
-                             push_delay_s=self.push_delay_s))
+                             push_delay_s=self.push_delay_s, diverged=self.diverged))
 
     @classmethod
     def load(cls, path: str | Path) -> "PushRecord":
         z = read_npz(path, "push record", "push")
-        return cls(z["s"], z["u"], z["z_offset"], z["fall_step"], z["push_delay_s"])
+        return cls(z["s"], z["u"], z["z_offset"], z["fall_step"], z["push_delay_s"], z["diverged"])
 
 
 def push_test(
@@ -77,7 +79,7 @@ def push_test(
 
     duration_s = push.duration_s if duration_s is None else duration_s
     link = push.link if link is None else link
-    s_all, u_all, offsets, fall_step, delays = [], [], [], [], []
+    s_all, u_all, offsets, fall_step, delays, diverged = [], [], [], [], [], []
     for trial in tqdm(range(trials), desc=label, disable=not progress, leave=False):
         seeds = np.random.SeedSequence([seed, trial]).spawn(2)
         humanoid = Humanoid(robot, shoes, body, seed=int(seeds[0].generate_state(1)[0]))
@@ -88,7 +90,8 @@ def push_test(
             standing.append((obs, 0.0))
             obs = humanoid.step(0.0)
             if humanoid.fallen:
-                raise RuntimeError(f"the robot fell while standing in {body.name} before the push "
+                what = "simulation diverged" if humanoid.diverged else "robot fell"
+                raise RuntimeError(f"the {what} while standing in {body.name} before the push "
                                    "(no controller acted yet): this body state cannot stand")
         z_ref = np.mean([s[ZMP] for s, _ in standing], axis=0)
         controller = make_controller()
@@ -115,6 +118,8 @@ def push_test(
         offsets.append(z_ref)
         fall_step.append(fell)
         delays.append(delay)
+        diverged.append(fell >= 0 and humanoid.diverged)
     return PushRecord(np.array(s_all), np.array(u_all), np.array(offsets), np.array(fall_step), np.array(delays),
+                      np.array(diverged, dtype=bool),
                       info={"period_s": robot.control_period_s, "force_n": force_n, "duration_s": duration_s,
                             "link": link, "body": body.name})

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..config import ModelParams, TrainParams
-from ..io import read_torch, write_torch
+from ..io import FileFormatError, read_torch, write_torch
 from ..robot import BodyState
 from .dpmpb import DPMPB
 
@@ -50,10 +50,13 @@ class TrainedModel:
             raise ValueError(f"body state {tuple(state_deg)} is not one of the trained states {grid.tolist()}")
         return self.pb[hit[0]]
 
+    FORMAT_VERSION = 1  # of the model file; load refuses any other
+
     def save(self, path: str | Path) -> None:
         """Write the model file atomically (the same params give the same bytes: no wall times inside)."""
         m = self.model
         write_torch(path, {
+            "format_version": self.FORMAT_VERSION,
             "state_dict": m.state_dict(),
             "n_state": m.n_state,
             "n_control": m.n_control,
@@ -74,13 +77,28 @@ class TrainedModel:
     def load(cls, path: str | Path) -> "TrainedModel":
         """Read a model file written by :meth:`save`."""
         blob = read_torch(path, "model file", "train")
+        try:
+            return cls._from_blob(blob)
+        except (KeyError, TypeError, ValueError, RuntimeError, AttributeError) as exc:
+            why = f"no {exc}" if isinstance(exc, KeyError) else str(exc).strip().splitlines()[0][:200]
+            raise FileFormatError(f"{path}: not a dpmpbkit model file ({why})") from None
+
+    @classmethod
+    def _from_blob(cls, blob) -> "TrainedModel":
+        if not isinstance(blob, dict):
+            raise ValueError(f"holds a {type(blob).__name__}, not a mapping")
+        if blob.get("format_version") != cls.FORMAT_VERSION:
+            raise ValueError(f"format version {blob.get('format_version')!r}, this dpmpbkit reads {cls.FORMAT_VERSION}")
         mp = blob["model_params"]
         model = DPMPB(blob["n_state"], blob["n_control"],
                       ModelParams(**{k: tuple(v) if isinstance(v, list) else v for k, v in mp.items()}))
-        model.load_state_dict(blob["state_dict"])
+        model.load_state_dict(blob["state_dict"])  # RuntimeError on a missing weight or a wrong shape
         model.eval()
         extra = blob["extra"]
         tp = {k: tuple(v) if isinstance(v, list) else v for k, v in extra["train_params"].items()}
-        return cls(model, extra["run"], extra["method"], extra["learn_pb"], np.asarray(extra["pb"], dtype=float),
-                   [BodyState(**b) for b in extra["body_states"]], extra["seed"], TrainParams(**tp),
-                   dict(extra["evaluation"]))
+        pb = np.asarray(extra["pb"], dtype=float)
+        states = [BodyState(**b) for b in extra["body_states"]]
+        if pb.shape != (len(states), model.n_pb):
+            raise ValueError(f"pb of shape {pb.shape} for {len(states)} body states and N_p = {model.n_pb}")
+        return cls(model, extra["run"], extra["method"], extra["learn_pb"], pb, states, extra["seed"],
+                   TrainParams(**tp), dict(extra["evaluation"]))

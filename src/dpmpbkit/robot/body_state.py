@@ -30,6 +30,23 @@ class BodyState:
         return "_".join(parts)
 
 
+# What the robot supports (robot/mjcf.py): the spine servo's joint range, the elbows', and
+# for the calibration offset the lean the feet can carry: the ZMP reaches 0.14 m ahead of
+# the ankle with the centre of mass 0.96 m up, atan(0.14 / 0.96) = 8.3 deg.
+SPINE_PITCH_RANGE_DEG = (-34.0, 34.0)
+ELBOW_PITCH_RANGE_DEG = (-137.0, 5.0)
+ANKLE_OFFSET_RANGE_DEG = (-8.0, 8.0)
+
+
+def check_body_state(spine_pitch_deg: float, ankle_offset_deg: float, elbow_pitch_deg: float) -> None:
+    """ValueError naming the first angle outside what the robot supports (or not finite)."""
+    for name, value, (low, high) in (("spine pitch", spine_pitch_deg, SPINE_PITCH_RANGE_DEG),
+                                     ("ankle offset", ankle_offset_deg, ANKLE_OFFSET_RANGE_DEG),
+                                     ("elbow pitch", elbow_pitch_deg, ELBOW_PITCH_RANGE_DEG)):
+        if not low <= value <= high:  # also false for NaN
+            raise ValueError(f"{name} {value:g} deg (must be in [{low:g}, {high:g}] deg for this robot)")
+
+
 def sim_body_states(collect: CollectParams) -> list[BodyState]:
     """The grid of E1: every (spine pitch, ankle offset) pair, on the collection shoe."""
     return [BodyState(sp, off, 0.0, collect.shoe) for sp in collect.spine_pitch_deg for off in collect.ankle_offset_deg]

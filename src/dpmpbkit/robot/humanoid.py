@@ -29,6 +29,22 @@ from .body_state import BodyState
 from .layout import N_MUSCLES, N_ZMP
 
 RAMP_CHUNK_STEPS = 10  # physics steps between updates of the muscle targets along a ramp
+# MuJoCo's warnings that mean the simulation is no longer physics (it resets the state by
+# itself on a bad acceleration, so the pose alone cannot tell).
+DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                       mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_CONTACTFULL,
+                       mujoco.mjtWarning.mjWARN_CNSTRFULL)
+MAX_SPEED = 100.0  # m/s or rad/s: no body of a standing, pushed or falling robot moves this fast
+MUJOCO_WARNINGS: list[str] = []  # MuJoCo's own warning texts, newest last (kept out of the user's folder)
+
+
+def _keep_warning(text: str) -> None:
+    MUJOCO_WARNINGS.append(text.strip())
+    del MUJOCO_WARNINGS[:-20]
+
+
+# Without a handler MuJoCo writes MUJOCO_LOG.TXT into the current folder.
+mujoco.set_mju_user_warning(_keep_warning)
 
 
 class RobotFellError(RuntimeError):
@@ -92,6 +108,7 @@ class Humanoid:
         self._push_force = np.zeros(3)
         self._push_body = self._chest_id
         self.push_steps_applied = 0
+        self.diverged = False
 
     # ------------------------------------------------------------------ body state
 
@@ -155,6 +172,7 @@ class Humanoid:
     def reset(self) -> np.ndarray:
         """Stand the robot up in its body state, let it settle with theta_ref = 0, return s."""
         self._standing_pose()
+        self.diverged = False
         self.theta_ref = 0.0
         self._push_remaining = 0
         self._push_delay = 0
@@ -163,6 +181,7 @@ class Humanoid:
         n_settle = int(round(self.params.settle_s / self.params.timestep_s))
         if n_settle:
             mujoco.mj_step(self.model, self.data, nstep=n_settle)
+            self._check_health()
         if self.fallen:
             raise RobotFellError(f"the robot falls while standing still in body state {self.body_state.name}")
         self.time_steps = 0
@@ -209,6 +228,18 @@ class Humanoid:
                 k = n
                 mujoco.mj_step(self.model, self.data, nstep=k)
             n -= k
+            self._check_health()
+
+    def _check_health(self) -> None:
+        """Mark the simulation diverged on any of MuJoCo's divergence warnings, a non-finite
+        position, velocity or acceleration, or an absurd speed. Once diverged, it stays so
+        until :meth:`reset`."""
+        d = self.data
+        if self.diverged:
+            return
+        warned = any(d.warning[w].number > 0 for w in DIVERGENCE_WARNINGS)
+        finite = np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() and np.isfinite(d.qacc).all()
+        self.diverged = bool(warned or not finite or np.abs(d.qvel).max() > MAX_SPEED)
 
     def schedule_push(
         self,
@@ -306,6 +337,7 @@ class Humanoid:
         up = d.xmat[self._torso_id].reshape(3, 3)[:, 2]
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, up[2]))))
         airborne = self.load_cell_forces().sum() <= 1e-6
-        diverged = not np.isfinite(d.qpos).all()  # a simulation blown up by wild commands counts as a fall
-        return (diverged or tilt > self.params.fall_tilt_deg or d.xpos[self._pelvis_id, 2] < self.params.fall_height_m
+        if self.diverged:  # a simulation blown up (by wild commands or forces) counts as a fall
+            return True
+        return (not np.isfinite(d.qpos).all() or tilt > self.params.fall_tilt_deg or d.xpos[self._pelvis_id, 2] < self.params.fall_height_m
                 or airborne)

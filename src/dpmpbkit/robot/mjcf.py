@@ -35,6 +35,9 @@ MUSCLE_SHANK_Z = 0.25  # origin of the muscles on the shank, above the ankle
 MUSCLE_FOOT_Z = -0.03  # insertion on the foot, below the ankle
 SIDES = ("l", "r")
 
+# the links (bodies) of the robot, any of which a push can act on
+LINKS = ("pelvis", "leg_l", "foot_l", "leg_r", "foot_r", "torso", "chest", "upper_arm_l", "forearm_l", "upper_arm_r",
+         "forearm_r")
 MUSCLE_NAMES = tuple(f"muscle_{side}{i}" for side in SIDES for i in range(len(MUSCLE_ANGLES_DEG)))
 LOAD_CELL_NAMES = tuple(
     f"load_cell_{side}{i}" for side in SIDES for i in range(len(PAD_X) * len(PAD_Y))
