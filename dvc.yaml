@@ -85,6 +85,39 @@ stages:
       - data/collect/shoes.npz
       - outputs/notebooks/01_collect_shoes.ipynb
 
+  collect_drawn:                      # ours (E9): body states drawn continuously (drawn_states)
+    cmd: >-
+      ${nb} notebooks/01_collect.ipynb outputs/notebooks/01_collect_drawn.ipynb
+      -p method proposed -p experiment drawn -p out_path data/collect/drawn.npz
+    deps:
+      - notebooks/01_collect.ipynb
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e1_collect.py
+    params:
+      - seed
+      - robot
+      - shoes.${collect.shoe}
+      - collect.steps_per_state
+      - collect.n_cnt
+      - collect.c_diff_rad
+      - collect.c_init_diff_rad
+      - collect.theta_min_rad
+      - collect.theta_max_rad
+      - collect.shoe
+      - drawn_states
+    outs:
+      - data/collect/drawn.npz
+      - outputs/notebooks/01_collect_drawn.ipynb
+
   collect_summary:
     cmd: ${nb} notebooks/01_collect_summary.ipynb outputs/notebooks/01_collect_summary.ipynb
     deps:
@@ -288,4 +321,44 @@ stages:
           cache: false
     metrics:
       - metrics/shoes.json:
+          cache: false
+
+  generalisation:                     # E9 (ours)
+    cmd: ${nb} notebooks/07_generalisation.ipynb outputs/notebooks/07_generalisation.ipynb
+    deps:
+      - notebooks/07_generalisation.ipynb
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/model
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e9_generalisation.py
+      - data/models/proposed.pt
+      - data/models/ours.pt
+      - metrics/control_setup.json
+    params:
+      - seed
+      - robot
+      - shoes.${collect.shoe}
+      - collect
+      - online
+      - control
+      - push
+      - generalisation
+    outs:
+      - outputs/notebooks/07_generalisation.ipynb
+      - metrics/generalisation_states.json:
+          cache: false
+      - figures/sim_generalisation.png:
+          cache: false
+      - figures/sim_generalisation_bias.png:
+          cache: false
+    metrics:
+      - metrics/generalisation.json:
           cache: false

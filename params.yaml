@@ -134,3 +134,25 @@ train_runs:                           # E2 and E8: one DPMPB per run, trained on
   proposed: {data: proposed, method: proposed, learn_pb: true}
   proposed_nopb: {data: proposed, method: proposed, learn_pb: false}   # the no-PB baseline
   shoes: {data: shoes, method: proposed, learn_pb: true}               # E8: the 12 shoe x posture states
+  ours: {data: drawn, method: proposed, learn_pb: true}              # ours (E9): drawn body states
+
+drawn_states:                         # ours (E9): the body states of our design's training data, drawn
+  n_states: 9                         # continuously with one state per stratum of each axis (a seeded
+  spine_pitch_range_deg: [-5.0, 5.0]  # Latin hypercube); 300 steps each as in the paper (9 x 300 = 2700)
+  ankle_offset_range_deg: [-5.0, 5.0]
+
+generalisation:                       # E9 (ours): the push of push.* at a grid of body states, trained or not
+  spine_pitch_deg: [-5.0, -2.5, 0.0, 2.5, 5.0]
+  ankle_offset_deg: [-5.0, -2.5, -1.0, 0.0, 1.0, 2.5, 5.0]
+  trials: 5                           # per state and controller; every controller meets the same trials
+  standing_steps: 20                  # standing at theta_ref = 0: the model's 1-step z_x error
+  online_repeats: 3                   # online adaptations from p = 0 per state, from different seeds
+  gate_threshold_m: 0.015             # validity gate (ours): hold theta_ref = 0 while the median |1-step
+  gate_window: 10                     #   z_x prediction error| of the last gate_window steps exceeds this
+  gate_latch: false                   # true: decide once per trial, from the steps standing before the push
+  designs:                            # name: the training run whose model is used, validity gate on/off
+    paper: {run: proposed, gate: false}   # E1/E2 as the paper ran them (3 x 3 grid of body states)
+    paper_gated: {run: proposed, gate: true}   # ablation: the paper's model with our validity gate
+    drawn: {run: ours, gate: false}       # ablation: our drawn body states without the gate
+    ours: {run: ours, gate: true}         # ours: drawn body states (drawn_states) and the validity gate
+  workers: 2                          # processes running body states in parallel

@@ -38,7 +38,7 @@ def collect_with(p, method: str, progress: bool = False):
     from dpmpbkit.seeding import collection_key
 
     return collect(method, sim_body_states(p.collect), p.robot, p.shoes, p.collect, p.seed,
-                   collection_key(COLLECTION_METHODS.index(method), shoes=False), progress=progress)
+                   collection_key(COLLECTION_METHODS.index(method), "sim"), progress=progress)
 
 
 def push_with(p, body, make_controller, force_n, trials, steps, seed):

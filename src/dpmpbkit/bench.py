@@ -45,7 +45,7 @@ def bench_sim(params) -> dict:
     sim_time = n_control * params.robot.control_period_s
     t0 = time.perf_counter()
     dataset = collect("proposed", sim_body_states(params.collect), params.robot, params.shoes, params.collect,
-                      params.seed, collection_key(COLLECTION_METHODS.index("proposed"), shoes=False), progress=False)
+                      params.seed, collection_key(COLLECTION_METHODS.index("proposed"), "sim"), progress=False)
     collect_wall = time.perf_counter() - t0
     n_states = len(dataset.body_states)
     return {
@@ -76,7 +76,7 @@ def _model_and_states(params):
         data = Dataset.load(data_path)
     else:
         data = collect("proposed", sim_body_states(params.collect)[:1], params.robot, params.shoes, params.collect,
-                       params.seed, collection_key(COLLECTION_METHODS.index("proposed"), shoes=False), progress=False)
+                       params.seed, collection_key(COLLECTION_METHODS.index("proposed"), "sim"), progress=False)
     if model_path.exists():
         trained = TrainedModel.load(model_path)
         model, pb, source = trained.model, trained.pb[len(trained.pb) // 2], str(model_path)

@@ -74,6 +74,7 @@ def _cmd_collect(args) -> int:
     p = load_params(args.params)
     _writable(args.out, "--out")
     result = e1_collect.run(args.method, args.experiment, p.seed, p.robot, p.shoes, p.collect, p.shoe_experiment,
+                            p.drawn_states,
                             progress=not args.quiet)
     e1_collect.save(result, args.out)
     print(json.dumps(result.metrics))
@@ -246,8 +247,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("collect", help="E1: collect the simulated body states with one method (or E8's shoe states)")
     p.add_argument("method", choices=COLLECTION_METHODS)
-    p.add_argument("--experiment", choices=["sim", "shoes"], default="sim",
-                   help="sim: the 9 states of E1; shoes: the 12 shoe x posture states of E8")
+    p.add_argument("--experiment", choices=["sim", "shoes", "drawn"], default="sim",
+                   help="sim: the 9 states of E1; shoes: the 12 shoe x posture states of E8; drawn: ours, drawn_states")
     p.add_argument("--params", default="params.yaml")
     p.add_argument("--out", required=True, help="output .npz")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .analysis.claims import evaluate_claims, render_markdown
 
-METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes")
+METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation")
 BEGIN, END = "<!-- claims:begin -->", "<!-- claims:end -->"
 
 

@@ -22,6 +22,10 @@ STREAMS = {
     "push_trials": 400,  # E5-E7: the trials every controller meets
     "shoes_online": 500,  # E8: online adaptation at the test states
     "shoes_push": 600,  # E8: the push trials
+    "collect_drawn": 20,  # + method index: ours, the drawn body states' collection
+    "drawn_states": 700,  # ours: the Latin-hypercube draw of the training body states
+    "generalisation_online": 800,  # E9: (state index, repeat) online adaptations
+    "generalisation_push": 900,  # E9: the trials at each state (the same for every controller)
 }
 
 
@@ -43,9 +47,11 @@ def collect_stream(seed: int, method_key: int, state: int) -> np.random.SeedSequ
     return np.random.SeedSequence([seed, method_key, state])
 
 
-def collection_key(method_index: int, shoes: bool) -> int:
-    """The stream key of a collection: the method's index (E1), or 10 + it (E8's shoes)."""
-    return STREAMS["collect_shoes" if shoes else "collect"] + method_index
+def collection_key(method_index: int, experiment: str) -> int:
+    """The stream key of a collection: the method's index (E1, experiment "sim"), or 10 + it
+    (E8's "shoes"), or 20 + it (ours, "drawn")."""
+    base = {"sim": "collect", "shoes": "collect_shoes", "drawn": "collect_drawn"}[experiment]
+    return STREAMS[base] + method_index
 
 
 def child_seeds(seed: int | np.random.SeedSequence, n: int) -> list[int]:

@@ -32,7 +32,7 @@ def test_each_stage_module_belongs_to_its_stage_only():
         for dep in listed:
             if dep.startswith("src/dpmpbkit/stages/") and not dep.endswith("__init__.py"):
                 owners.setdefault(dep, set()).add(name)
-    assert owners and all(len(v) == 1 or v == {"collect", "collect_shoes"} for v in owners.values()), owners
+    assert owners and all(len(v) == 1 or v == {"collect", "collect_shoes", "collect_drawn"} for v in owners.values()), owners
 
 
 def test_no_file_but_config_io_seeding_is_a_dep_of_every_stage():

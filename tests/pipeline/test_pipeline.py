@@ -23,6 +23,9 @@ SMALL = {
     "control": {"n_step": 3, "n_epoch": 1, "n_batch": 2},
     "push": {"trials": 1, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0], "pd_tuning_kd": [0.0],
              "pd_tuning_trials": 1},
+    "drawn_states": {"n_states": 2},
+    "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 2.5], "trials": 1, "standing_steps": 4,
+                       "online_repeats": 2, "workers": 2},
 }
 
 
@@ -58,9 +61,9 @@ def pipeline(params_dict, tmp_path_factory):
 
 def test_every_stage_writes_its_outputs(pipeline):
     for fig in ("sim_collect", "sim_pb_map", "sim_pb", "sim_control1", "sim_control2", "sim_control3",
-                "act_pb", "act_control"):
+                "act_pb", "act_control", "sim_generalisation", "sim_generalisation_bias"):
         assert (pipeline / f"figures/{fig}.png").stat().st_size > 5_000, fig
-    for run in ("random", "gradual", "proposed", "proposed_nopb", "shoes"):
+    for run in PARAMS.train_runs:
         assert (pipeline / f"data/models/{run}.pt").exists()
         assert (pipeline / f"metrics/curves/train_{run}.csv").read_text().startswith("epoch,train_mse")
     assert len(list((pipeline / "data/push").glob("*.npz"))) == 12
@@ -92,6 +95,13 @@ def test_metric_files_have_the_named_keys(pipeline):
     assert set(shoes["online"]) == {shoe_state_key(n) for n in e.online_tests}
     assert set(shoes["online"][shoe_state_key("Hard-White/Z")]["dist_to_shoe"]) == set(e.train_shoes)
     assert set(shoes["pushes"]) == {shoe_state_key(p[0]) for p in e.pushes}
+    summary = read("generalisation")["summary"]
+    designs = PARAMS.generalisation.designs
+    assert set(summary) == {"none", "pd_tuned"} | {f"{d}_{k}" for d in designs for k in ("online", "nearest")}
+    assert summary["none"]["mean_ratio"] == 1.0 and summary["ours_online"]["states"] == 2
+    states = read("generalisation_states")["states"]
+    assert len(states) == 2 and set(states[0]["online_pb"]) == set(designs)
+    assert all(len(s["online_pb"]["ours"]) == 2 for s in states)
 
 
 def test_a_second_repro_has_nothing_to_do(pipeline):

@@ -10,7 +10,7 @@ from dpmpbkit.stages import e1_collect
 
 
 def run_collection(p, method, path):
-    e1_collect.save(e1_collect.run(method, "sim", p.seed, p.robot, p.shoes, p.collect, p.shoe_experiment,
+    e1_collect.save(e1_collect.run(method, "sim", p.seed, p.robot, p.shoes, p.collect, p.shoe_experiment, p.drawn_states,
                                    progress=False), path)
 
 

@@ -72,3 +72,15 @@ def test_table_is_written_into_the_readme_block(tmp_path):
     body = readme.read_text()
     assert "old table" not in body and text in body and body.endswith("rest\n")
     assert "seeds 0, 1" in render_markdown(evaluate_claims([run()], WRONG), [0, 1])
+
+
+def test_generalisation_claim_per_design():
+    good = {"mean_ratio": 0.7, "worst_ratio": 0.9, "states_worse_than_none": 0, "states_better_than_none": 30,
+            "falls": 0, "states": 35}
+    bad = dict(good, states_worse_than_none=3)
+    summary = {"summary": {"paper_online": bad, "ours_online": good}}
+    rows = [r for r in evaluate_claims([dict(run(), generalisation=summary)], WRONG) if r.claim.startswith("C12")]
+    assert [(r.claim.split(",")[2].split(")")[0].strip(), r.verdict) for r in rows] == [("paper design", "does not hold"),
+                                                                        ("ours design", "holds")]
+    missing = [r for r in evaluate_claims([run()], WRONG) if r.claim.startswith("C12")]
+    assert missing and all(r.verdict == "not measured" for r in missing)

@@ -161,6 +161,31 @@ def evaluate_claims(runs: list[dict], wrong_pb_states_deg) -> list[ClaimRow]:
                          f"E_f {_ms(v[:, 0])} N vs {_ms(v[:, 1])} N (ratio {_ms(ratio)})", int(ok.sum()), len(ok)))
 
     rows.append(_shoe_claim(runs))
+    rows.extend(_generalisation_claims(runs))
+    return rows
+
+
+def _generalisation_claims(runs: list[dict]) -> list[ClaimRow]:
+    """C12 (ours, E9), per design: DPMPB with online p is not clearly worse than None at any
+    grid state, never falls, and is better on average (mean E_z / E_z(None) < 1)."""
+    measured = [r["generalisation"]["summary"] for r in runs if "generalisation" in r]
+    designs = sorted({k[: -len("_online")] for s in measured for k in s if k.endswith("_online")},
+                     key=lambda d: (d != "paper", d != "ours", d))
+    rows = []
+    for design in designs or ["paper", "ours"]:
+        per_seed = [s[f"{design}_online"] for s in measured if f"{design}_online" in s]
+        held = sum(int(m["states_worse_than_none"] == 0 and m["falls"] == 0 and m["mean_ratio"] < 1)
+                   for m in per_seed)
+        ours = ("not measured" if not per_seed else
+                f"mean E_z/E_z(None) {_ms([m['mean_ratio'] for m in per_seed])}, worst "
+                f"{_ms([m['worst_ratio'] for m in per_seed])}; states clearly worse / better than None "
+                f"{_ms([m['states_worse_than_none'] for m in per_seed])} / "
+                f"{_ms([m['states_better_than_none'] for m in per_seed])} of {per_seed[0]['states']}; falls "
+                f"{_ms([m['falls'] for m in per_seed])}")
+        rows.append(ClaimRow(f"C12 (ours, E9, {design} design) DPMPB with online p no worse than None at every grid "
+                             "state (trained or not), no falls, and better on average",
+                             "the paper's promise: balance control that keeps working when the body changes",
+                             ours, held, len(per_seed)))
     return rows
 
 

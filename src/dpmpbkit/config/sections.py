@@ -6,14 +6,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-
-class ConfigError(ValueError):
-    """A problem in params.yaml; the message names the offending key."""
-
-
-def _check(condition: bool, key: str, message: str) -> None:
-    if not condition:
-        raise ConfigError(f"{key}: {message}")
+from .base import COLLECTION_METHODS, ConfigError, _check  # noqa: F401 (ConfigError re-exported)
+from .experiments import (DesignParams, DrawnStatesParams, GeneralisationParams, ShoeExperimentParams,  # noqa: F401
+                          TrainRunParams)
 
 
 @dataclass(frozen=True)
@@ -125,7 +120,6 @@ class CollectParams:
         _check(len(self.ankle_offset_deg) > 0, "ankle_offset_deg", "needs at least one value")
 
 
-COLLECTION_METHODS = ("random", "gradual", "proposed")
 
 
 @dataclass(frozen=True)
@@ -255,30 +249,6 @@ class PushParams:
 
 
 @dataclass(frozen=True)
-class ShoeExperimentParams:
-    """E8, the paper's real-robot experiment emulated in simulation."""
-
-    train_shoes: tuple[str, ...]
-    postures: dict[str, tuple[float, float]]  # posture -> (spine pitch deg, elbow pitch deg)
-    online_start: str
-    online_tests: tuple[str, ...]
-    pushes: tuple[tuple[str, float, float, float, float], ...]  # (state, force N, C_f, C_l, C_u)
-
-
-@dataclass(frozen=True)
-class TrainRunParams:
-    """One training run (E2, E8): the collected data it uses and whether p is learnt."""
-
-    data: str  # a file data/collect/<data>.npz: a collection method, or "shoes" (E8)
-    method: str  # the collection method those data were collected with
-    learn_pb: bool  # false: every p stays 0 (the no-PB baseline)
-
-    def __post_init__(self):
-        _check(self.method in COLLECTION_METHODS, "method", f"unknown method {self.method!r}; "
-               f"choose from {COLLECTION_METHODS}")
-
-
-@dataclass(frozen=True)
 class Params:
     """Everything in params.yaml."""
 
@@ -293,12 +263,17 @@ class Params:
     push: PushParams
     shoe_experiment: ShoeExperimentParams
     train_runs: dict[str, TrainRunParams]
+    drawn_states: DrawnStatesParams
+    generalisation: GeneralisationParams
 
     def __post_init__(self):
         _check(self.seed >= 0, "seed", "must be >= 0")
         for run, spec in self.train_runs.items():
-            _check(spec.data in (*self.collect.methods, "shoes"), f"train_runs.{run}.data",
-                   f"{spec.data!r} is not a collection method of collect.methods nor shoes")
+            _check(spec.data in (*self.collect.methods, "shoes", "drawn"), f"train_runs.{run}.data",
+                   f"{spec.data!r} is not a collection method of collect.methods, shoes nor drawn")
+        for name, design in self.generalisation.designs.items():
+            _check(design.run in self.train_runs, f"generalisation.designs.{name}.run",
+                   f"{design.run!r} is not a run of train_runs")
         _check(self.collect.shoe in self.shoes, "collect.shoe", f"{self.collect.shoe!r} is not in shoes")
         for shoe in self.shoe_experiment.train_shoes:
             _check(shoe in self.shoes, "shoe_experiment.train_shoes", f"{shoe!r} is not in shoes")

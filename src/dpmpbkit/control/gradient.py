@@ -65,6 +65,7 @@ class GradientBalanceController:
         self.z_ref_n = (z_ref - self.s_mean[self.layout.zmp]) / self.s_std[self.layout.zmp]
         self.hidden = self._initial_hidden()
         self._last = None
+        self.predicted = None  # the model's 1-step prediction of the state now observed (physical units)
         self.u_seq_n = np.full(self.params.n_step, (self.u_init - self.u_mean) / self.u_std)
         self.last_loss = float("nan")
         self.last_init_loss = float("nan")
@@ -84,10 +85,17 @@ class GradientBalanceController:
         self._last = (np.asarray(s, dtype=np.float64), u)
         return u
 
+    def applied(self, u: float) -> None:
+        """The command actually applied after :meth:`act` was ``u`` (e.g. held or clipped by a
+        :class:`~dpmpbkit.control.ValidityGate`): the LSTM state follows ``u``, not the choice."""
+        if self._last is not None:
+            self._last = (self._last[0], float(u))
+
     def _carry(self) -> None:
         if self._last is not None:
             s, u = self._last
-            self.hidden = self._step((s - self.s_mean) / self.s_std, (u - self.u_mean) / self.u_std)
+            pred_n, self.hidden = self._step((s - self.s_mean) / self.s_std, (u - self.u_mean) / self.u_std)
+            self.predicted = np.asarray(pred_n, dtype=np.float64) * self.s_std + self.s_mean
             self._last = None
 
     # ------------------------------------------------------------ the loss
@@ -127,8 +135,8 @@ class GradientBalanceController:
         return self.engine.initial_hidden()
 
     def _step(self, s_n, u_n):
-        _, hidden = self.engine.step(s_n, u_n, self._pb32, self.hidden)
-        return hidden
+        """One step of the model along the real trajectory: (prediction, normalised; LSTM state)."""
+        return self.engine.step(s_n, u_n, self._pb32, self.hidden)
 
     def compiled_loss(self, pred_n, u_n) -> np.ndarray:
         """:meth:`loss` of candidates, compiled (what this controller runs): pred_n (B, N, N_s), u_n (B, N)."""

@@ -38,8 +38,8 @@ class ReferenceGradientController(GradientBalanceController):
         with torch.no_grad():
             s = m.denormalise_s(torch.as_tensor(s_n, dtype=self.dtype))[None]
             u = torch.tensor([[u_n * self.u_std + self.u_mean]], dtype=self.dtype)
-            _, hidden = m.step(s, u, self.pb_t, self.hidden)
-        return hidden
+            pred, hidden = m.step(s, u, self.pb_t, self.hidden)
+        return m.normalise_s(pred)[0].double().numpy(), hidden
 
     def gradient(self, s_n, u_n):
         torch = self.torch

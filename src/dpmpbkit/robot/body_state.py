@@ -5,7 +5,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..config import CollectParams, ShoeExperimentParams
+import numpy as np
+
+from ..config import CollectParams, DrawnStatesParams, ShoeExperimentParams
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,24 @@ def check_body_state(spine_pitch_deg: float, ankle_offset_deg: float, elbow_pitc
 def sim_body_states(collect: CollectParams) -> list[BodyState]:
     """The grid of E1: every (spine pitch, ankle offset) pair, on the collection shoe."""
     return [BodyState(sp, off, 0.0, collect.shoe) for sp in collect.spine_pitch_deg for off in collect.ankle_offset_deg]
+
+
+def drawn_body_states(drawn: DrawnStatesParams, shoe: str, seed: np.random.SeedSequence) -> list[BodyState]:
+    """Ours (E9): ``n_states`` body states drawn continuously by a Latin hypercube: each
+    axis cut into n_states equal strata with exactly one state in each (so no axis has a
+    gap wider than two strata), placed uniformly inside its stratum; rounded to 0.01 deg."""
+    rng = np.random.default_rng(seed)
+    n = drawn.n_states
+    axes = []
+    for lo, hi in (drawn.spine_pitch_range_deg, drawn.ankle_offset_range_deg):
+        unit = (rng.permutation(n) + rng.uniform(size=n)) / n
+        axes.append(np.round(lo + unit * (hi - lo), 2))
+    return [BodyState(float(sp), float(off), 0.0, shoe) for sp, off in zip(*axes)]
+
+
+def nearest_state_index(grid_deg: np.ndarray, state_deg) -> int:
+    """The row of ``grid_deg`` (K, 2) nearest to (spine, offset) ``state_deg`` (degrees, Euclidean)."""
+    return int(np.argmin(np.linalg.norm(np.asarray(grid_deg, float) - np.asarray(state_deg, float), axis=1)))
 
 
 def shoe_state_names(experiment: ShoeExperimentParams) -> list[str]:

@@ -7,13 +7,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..analysis.metrics import collect_metrics
-from ..config import COLLECTION_METHODS, CollectParams, RobotParams, ShoeExperimentParams, ShoeParams
+from ..config import COLLECTION_METHODS, CollectParams, DrawnStatesParams, RobotParams, ShoeExperimentParams, ShoeParams
 from ..data import Dataset
 from ..loops import collect
-from ..robot import shoe_body_state, shoe_state_names, sim_body_states
-from ..seeding import collection_key
+from ..robot import drawn_body_states, shoe_body_state, shoe_state_names, sim_body_states
+from ..seeding import collection_key, stream
 
-EXPERIMENTS = ("sim", "shoes")  # sim: the 9 body states of E1; shoes: the 12 shoe x posture states of E8
+# sim: the 9 body states of E1; shoes: the 12 shoe x posture states of E8; drawn: ours (E9),
+# body states drawn continuously (drawn_states of params.yaml)
+EXPERIMENTS = ("sim", "shoes", "drawn")
 
 
 @dataclass
@@ -25,17 +27,20 @@ class CollectResult:
 
 
 def run(method: str, experiment: str, seed: int, robot: RobotParams, shoes: dict[str, ShoeParams],
-        collect_params: CollectParams, shoe_experiment: ShoeExperimentParams, progress: bool = True) -> CollectResult:
-    """Collect with ``method`` in the body states of ``experiment`` ("sim" or "shoes")."""
+        collect_params: CollectParams, shoe_experiment: ShoeExperimentParams, drawn: DrawnStatesParams,
+        progress: bool = True) -> CollectResult:
+    """Collect with ``method`` in the body states of ``experiment`` ("sim", "shoes" or "drawn")."""
     if method not in COLLECTION_METHODS:
         raise ValueError(f"unknown collection method {method!r}; choose from {COLLECTION_METHODS}")
     if experiment not in EXPERIMENTS:
         raise ValueError(f"unknown collection experiment {experiment!r}; choose from {EXPERIMENTS}")
     if experiment == "sim":
         states = sim_body_states(collect_params)
-    else:
+    elif experiment == "shoes":
         states = [shoe_body_state(shoe_experiment, shoes, n) for n in shoe_state_names(shoe_experiment)]
-    key = collection_key(COLLECTION_METHODS.index(method), shoes=experiment == "shoes")
+    else:
+        states = drawn_body_states(drawn, collect_params.shoe, stream(seed, "drawn_states"))
+    key = collection_key(COLLECTION_METHODS.index(method), experiment)
     dataset = collect(method, states, robot, shoes, collect_params, seed, key, progress=progress)
     return CollectResult(method, dataset, collect_metrics(dataset), robot.control_period_s)
 

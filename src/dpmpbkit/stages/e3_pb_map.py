@@ -22,10 +22,10 @@ class PBMapResult:
 
 def run(seed: int, methods, train_runs: dict[str, TrainRunParams], rollout_steps_eval: int,
         model_dir: str | Path) -> PBMapResult:
-    """Read every E2 model (the runs of ``train_runs`` not trained on E8's shoe data)."""
+    """Read every E2 model (the runs of ``train_runs`` trained on a collection method's data)."""
     n = rollout_steps_eval
     train_metrics, pb_metrics, maps = {}, {}, {}
-    for run_name in (r for r, spec in train_runs.items() if spec.data != "shoes"):
+    for run_name in (r for r, spec in train_runs.items() if spec.data in methods):
         trained = TrainedModel.load(Path(model_dir) / f"{run_name}.pt")
         ev = trained.evaluation
         train_metrics[run_name] = {"mse_1step": ev["mse_1step"], f"mse_{n}step": ev[f"mse_{n}step"]}

@@ -1,0 +1,105 @@
+"""Figures of E9 (ours): E_z / E_z(None) over the body-state grid, and the model's standing bias."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import TwoSlopeNorm  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+CONTROLLER_LABELS = {"pd_tuned": "tuned PD", "online": "DPMPB, p online in the state",
+                     "nearest": "DPMPB, p of the nearest trained state"}
+
+
+def _edges(values) -> np.ndarray:
+    v = np.asarray(values, dtype=float)
+    if len(v) == 1:
+        return np.array([v[0] - 1, v[0] + 1])
+    mid = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+
+
+def _label(run: str) -> str:
+    if run in CONTROLLER_LABELS:
+        return CONTROLLER_LABELS[run]
+    design, _, kind = run.rpartition("_")
+    return f"{design} design: {CONTROLLER_LABELS.get(kind, kind)}"
+
+
+def plot_generalisation(result):
+    """Heat maps of E_z / E_z(None) (blue: better than holding still, red: worse; log colour
+    scale) per controller over (ankle offset, spine pitch); x marks falls, outlines or dots
+    the body states each design was trained on."""
+    spines, offsets = result.grid
+    runs = [r for r in result.states[0]["runs"] if r != "none"]
+    cols = min(len(runs), 3)
+    rows = -(-len(runs) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols + 1.0, 3.9 * rows + 0.4), squeeze=False,
+                             layout="constrained")
+    norm = TwoSlopeNorm(vmin=-2.0, vcenter=0.0, vmax=2.0)
+    index = {(s["spine_deg"], s["offset_deg"]): s for s in result.states}
+    xe, ye = _edges(offsets), _edges(spines)
+    mesh = None
+    for k, run in enumerate(runs):
+        ax = axes[k // cols, k % cols]
+        ratio = np.array([[index[(sp, off)]["runs"][run]["ratio_to_none"] for off in offsets] for sp in spines])
+        mesh = ax.pcolormesh(xe, ye, np.log2(ratio), cmap="RdBu_r", norm=norm, shading="flat")
+        for i, sp in enumerate(spines):
+            for j, off in enumerate(offsets):
+                m = index[(sp, off)]["runs"][run]
+                text = f"{ratio[i, j]:.2f}" + (f"\n×{m['falls']}" if m["falls"] else "")
+                ax.text(off, sp, text, ha="center", va="center", fontsize=6.5,
+                        color="white" if abs(np.log2(ratio[i, j])) > 1.2 else "black")
+        design = run.rpartition("_")[0]
+        trained = np.asarray(result.trained_states.get(design, []), dtype=float).reshape(-1, 2)
+        on_grid = [(sp, off) for sp, off in trained if sp in spines and off in offsets]
+        if len(on_grid) == len(trained):
+            for sp, off in on_grid:
+                i, j = list(spines).index(sp), list(offsets).index(off)
+                ax.add_patch(Rectangle((xe[j], ye[i]), xe[j + 1] - xe[j], ye[i + 1] - ye[i], fill=False, lw=2.0,
+                                       ec="k"))
+        else:
+            ax.plot(trained[:, 1], trained[:, 0], "o", ms=5, mfc="gold", mec="k", label="trained states")
+            ax.legend(loc="lower right", fontsize=6)
+        s = result.summary[run]
+        ax.set_title(f"{_label(run)}\nmean {s['mean_ratio']:.2f}, worst {s['worst_ratio']:.2f}, falls {s['falls']}, "
+                     f"better/worse than None in {s['states_better_than_none']}/{s['states_worse_than_none']}",
+                     fontsize=8)
+        ax.set_xlabel(r"ankle offset $\theta^{offset}_{a-p}$ [deg]")
+        ax.set_ylabel(r"spine pitch $\theta_{s-p}$ [deg]")
+        ax.set_xticks(offsets)
+        ax.set_yticks(spines)
+    for k in range(len(runs), rows * cols):
+        axes[k // cols, k % cols].set_visible(False)
+    cbar = fig.colorbar(mesh, ax=axes.ravel().tolist(), shrink=0.8)
+    ticks = np.array([-2, -1, 0, 1, 2])
+    cbar.set_ticks(ticks)
+    cbar.set_ticklabels([f"{2.0 ** t:g}" for t in ticks])
+    cbar.set_label(r"$E_z$ / $E_z$(None)  (outlined: trained states; ×n: falls)")
+    return fig
+
+
+def plot_standing_bias(result):
+    """The model's 1-step z_x prediction bias while standing, over the ankle offset, per
+    design and p (one line per spine pitch; the flat band is ±1 cm)."""
+    spines, offsets = result.grid
+    kinds = [r for r in result.states[0]["standing_z_error"]]
+    fig, axes = plt.subplots(1, len(kinds), figsize=(3.6 * len(kinds) + 0.4, 3.4), squeeze=False, sharey=True,
+                             layout="constrained")
+    index = {(s["spine_deg"], s["offset_deg"]): s for s in result.states}
+    for ax, kind in zip(axes[0], kinds):
+        ax.axhspan(-1, 1, color="0.9")
+        for k, sp in enumerate(spines):
+            bias = [index[(sp, off)]["standing_z_error"][kind]["bias_m"] * 100 for off in offsets]
+            ax.plot(offsets, bias, "o-", ms=3, lw=1.0, color=plt.cm.viridis(k / max(1, len(spines) - 1)),
+                    label=f"spine {sp:g}°")
+        ax.axhline(0, color="0.4", lw=0.6)
+        ax.set_title(_label(kind), fontsize=8)
+        ax.set_xlabel("ankle offset [deg]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("standing 1-step $z_x$ bias [cm]")
+    axes[0, -1].legend(fontsize=6, loc="best")
+    return fig

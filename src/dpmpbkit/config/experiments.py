@@ -1,0 +1,85 @@
+"""The sections of params.yaml that describe experiments beyond one stage's constants: E8's
+shoes and postures, the training runs, and ours (E9): the drawn body states and the
+generalisation grid."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .base import COLLECTION_METHODS, _check
+
+
+@dataclass(frozen=True)
+class ShoeExperimentParams:
+    """E8, the paper's real-robot experiment emulated in simulation."""
+
+    train_shoes: tuple[str, ...]
+    postures: dict[str, tuple[float, float]]  # posture -> (spine pitch deg, elbow pitch deg)
+    online_start: str
+    online_tests: tuple[str, ...]
+    pushes: tuple[tuple[str, float, float, float, float], ...]  # (state, force N, C_f, C_l, C_u)
+
+
+@dataclass(frozen=True)
+class DrawnStatesParams:
+    """Ours (E9): body states drawn continuously for training, one per stratum of each axis
+    (a seeded Latin hypercube), on the collection shoe."""
+
+    n_states: int
+    spine_pitch_range_deg: tuple[float, float]
+    ankle_offset_range_deg: tuple[float, float]
+
+    def __post_init__(self):
+        _check(self.n_states >= 2, "n_states", "must be >= 2")
+        for name in ("spine_pitch_range_deg", "ankle_offset_range_deg"):
+            lo, hi = getattr(self, name)
+            _check(lo < hi, name, "must be [low, high] with low < high")
+
+
+@dataclass(frozen=True)
+class DesignParams:
+    """A training design compared in E9: the training run whose model is used, and whether
+    the validity gate (ours) guards its controller."""
+
+    run: str
+    gate: bool
+
+
+@dataclass(frozen=True)
+class GeneralisationParams:
+    """E9 (ours): pushes at a grid of body states, trained and not."""
+
+    spine_pitch_deg: tuple[float, ...]
+    ankle_offset_deg: tuple[float, ...]
+    trials: int  # push trials per state and controller (the push of push.*)
+    standing_steps: int  # control steps standing at theta_ref = 0 for the model's 1-step z error
+    online_repeats: int  # online adaptations per state from different seeds (the spread of p)
+    gate_threshold_m: float  # validity gate: hold theta_ref while the median |1-step z_x error|
+    gate_window: int  # over the last gate_window steps exceeds gate_threshold_m
+    gate_latch: bool  # decide once per trial, from the steps standing before the push (else every step)
+    designs: dict[str, DesignParams]
+    workers: int  # processes running body states in parallel
+
+    def __post_init__(self):
+        _check(len(self.spine_pitch_deg) > 0 and len(self.ankle_offset_deg) > 0, "spine_pitch_deg",
+               "the grid needs at least one value per axis")
+        _check(self.trials >= 1, "trials", "must be >= 1")
+        _check(self.standing_steps >= 3, "standing_steps", "must be >= 3")
+        _check(self.online_repeats >= 1, "online_repeats", "must be >= 1")
+        _check(self.gate_threshold_m > 0, "gate_threshold_m", "must be > 0")
+        _check(self.gate_window >= 1, "gate_window", "must be >= 1")
+        _check(len(self.designs) >= 1, "designs", "needs at least one design")
+        _check(self.workers >= 1, "workers", "must be >= 1")
+
+
+@dataclass(frozen=True)
+class TrainRunParams:
+    """One training run (E2, E8): the collected data it uses and whether p is learnt."""
+
+    data: str  # a file data/collect/<data>.npz: a collection method, "shoes" (E8) or "drawn" (ours, E9)
+    method: str  # the collection method those data were collected with
+    learn_pb: bool  # false: every p stays 0 (the no-PB baseline)
+
+    def __post_init__(self):
+        _check(self.method in COLLECTION_METHODS, "method", f"unknown method {self.method!r}; "
+               f"choose from {COLLECTION_METHODS}")

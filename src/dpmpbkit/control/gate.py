@@ -1,0 +1,77 @@
+"""The validity gate (ours, not the paper's): a balance controller that knows when its model
+does not know the body.
+
+:class:`ValidityGate` wraps a model-based controller that reports its model's 1-step
+prediction of each observed state (``predicted``, as :class:`GradientBalanceController`
+does). While the median |z_x error| of the last ``window`` predictions exceeds
+``threshold_m``, it holds theta_ref at ``u_hold`` (the None baseline) instead of
+following the model; with ``latch`` the decision is taken once, at the first ``act``
+after a reset (from the steps recorded while standing), and kept for the trajectory; every command is clipped to [u_min, u_max], the range the model
+was trained on. The wrapped controller is told what was really applied, so its LSTM
+state follows the real trajectory.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+
+class ValidityGate:
+    """A :class:`~dpmpbkit.control.Controller` around ``controller``; ``zmp_x_index``: z_x in s."""
+
+    def __init__(self, controller, threshold_m: float, window: int, u_min: float, u_max: float, latch: bool,
+                 u_hold: float = 0.0, zmp_x_index: int = 0):
+        if not u_min <= u_hold <= u_max:
+            raise ValueError(f"u_hold {u_hold} must lie in [u_min, u_max] = [{u_min}, {u_max}]")
+        self.controller = controller
+        self.threshold_m, self.window = float(threshold_m), int(window)
+        self.u_min, self.u_max, self.u_hold, self.ix = float(u_min), float(u_max), float(u_hold), zmp_x_index
+        self.errors: deque = deque(maxlen=self.window)
+        self.latch = bool(latch)
+        self._latched: bool | None = None
+        self.held_steps = 0
+        self.clipped_steps = 0
+
+    @property
+    def model_error_m(self) -> float:
+        """Median |z_x - predicted z_x| over the recent steps (NaN before the first prediction)."""
+        return float(np.median(self.errors)) if self.errors else float("nan")
+
+    @property
+    def holding(self) -> bool:
+        """Whether the gate holds theta_ref now."""
+        if self._latched is not None:
+            return self._latched
+        return bool(self.errors) and self.model_error_m > self.threshold_m
+
+    def _note(self, s) -> None:
+        predicted = getattr(self.controller, "predicted", None)
+        if predicted is not None:
+            self.errors.append(abs(float(s[self.ix]) - float(predicted[self.ix])))
+
+    def reset(self, z_ref) -> None:
+        self.controller.reset(z_ref)
+        self.errors.clear()
+        self._latched = None
+        self.held_steps = self.clipped_steps = 0
+
+    def record(self, s, u) -> None:
+        self.controller.record(s, u)
+        self._note(s)
+
+    def act(self, s) -> float:
+        u = float(self.controller.act(s))
+        if self.latch and self._latched is None:
+            self._latched = self.holding  # from the steps before: the robot standing, undisturbed
+        self._note(s)
+        if self.holding:
+            applied = self.u_hold
+            self.held_steps += 1
+        else:
+            applied = min(self.u_max, max(self.u_min, u))
+            self.clipped_steps += applied != u
+        if applied != u:
+            self.controller.applied(applied)
+        return applied

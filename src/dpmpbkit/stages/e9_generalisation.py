@@ -1,0 +1,201 @@
+"""E9 (ours): balance control at body states between and beyond the trained ones.
+
+At every (spine, offset) of a grid, the push of ``push.*`` with: None, the tuned PD of E5,
+and for each training design (``generalisation.designs``: the paper's 3 x 3 grid, our
+drawn states) DPMPB with p found online in that state (from p = 0, then the push) and
+DPMPB with the trained p of the nearest trained state. Every controller at a state meets
+the same seeded trials. Also per state: the model's 1-step z_x error while standing (its
+bias says whether the model knows this body) and the spread of online p over repeats
+from different seeds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.metrics import push_metrics
+from ..config import (CollectParams, ControlParams, GeneralisationParams, OnlineParams, PushParams, RobotParams,
+                      ShoeParams)
+from ..control import GradientBalanceController, HoldController, PDController, ValidityGate
+from ..io import read_json, write_json
+from ..loops import adapt_online, push_test
+from ..model import OnlinePBAdapter, TrainedModel
+from ..robot import STATE_LAYOUT, TENSION, BodyState, Humanoid, nearest_state_index
+from ..seeding import stream_seed
+
+_CONTEXT: dict = {}  # what every body state's job needs (set before the worker processes fork)
+
+
+@dataclass
+class GeneralisationResult:
+    states: list[dict]  # one per grid state: runs, standing errors, online p
+    summary: dict  # per controller: mean and worst ratio to None, falls, states better / worse
+    trained_states: dict[str, list[list[float]]]  # design -> its training body states (spine, offset)
+    grid: tuple[tuple[float, ...], tuple[float, ...]]  # (spine values, offset values)
+
+
+def standing_z_error(model, pb, robot: RobotParams, shoes, body: BodyState, steps: int, seed: int) -> dict:
+    """The model's 1-step z_x prediction error (m) while the robot stands at theta_ref = 0 in
+    ``body``, teacher-forced along the real trajectory; the first 3 steps (LSTM warm-up) left out."""
+    humanoid = Humanoid(robot, shoes, body, seed=seed)
+    s = [humanoid.reset()]
+    for _ in range(steps):
+        s.append(humanoid.step(0.0))
+    s = np.array(s)
+    mean, std = model.s_mean.double().numpy(), model.s_std.double().numpy()
+    u_n = np.full(steps, (0.0 - float(model.u_mean[0])) / float(model.u_std[0]))
+    engine = model.rollout_engine()
+    preds, _ = engine.sequence((s[:-1] - mean) / std, u_n, np.asarray(pb, dtype=np.float64), engine.initial_hidden())
+    err = (np.asarray(preds[:, 0], dtype=np.float64) * std[0] + mean[0] - s[1:, 0])[3:]
+    return {"bias_m": float(err.mean()), "rms_m": float(np.sqrt(np.mean(err ** 2)))}
+
+
+def _controller(model, pb, control: ControlParams, gate: bool, g: GeneralisationParams, collect: CollectParams,
+                gates: list):
+    def make():
+        inner = GradientBalanceController(model, pb, control, STATE_LAYOUT)
+        if not gate:
+            return inner
+        wrapped = ValidityGate(inner, g.gate_threshold_m, g.gate_window, collect.theta_min_rad, collect.theta_max_rad,
+                               g.gate_latch)
+        gates.append(wrapped)
+        return wrapped
+    return make
+
+
+def _state_job(job: tuple[int, float, float]) -> dict:
+    """Everything E9 measures at one body state."""
+    import torch
+
+    torch.set_num_threads(1)
+    index, spine, offset = job
+    c = _CONTEXT
+    robot, shoes, collect, online, control, push, g = (c[k] for k in ("robot", "shoes", "collect", "online",
+                                                                       "control", "push", "g"))
+    body = BodyState(spine, offset, 0.0, collect.shoe)
+    trial_seed = stream_seed(c["seed"], "generalisation_push", index)
+
+    def pushed(factory):
+        return push_metrics(push_test(robot, shoes, push, body, factory, push.force_n, g.trials, push.steps,
+                                      trial_seed), TENSION)
+
+    period = robot.control_period_s
+    kp, kd = c["pd_gains"]
+    row = {"spine_deg": spine, "offset_deg": offset, "runs": {"none": pushed(HoldController),
+                                                               "pd_tuned": pushed(lambda: PDController(kp, kd, period))},
+           "standing_z_error": {}, "online_pb": {}, "online_spread": {}, "trained": {}}
+    for name, (trained, gate) in c["designs"].items():
+        ends = []
+        for r in range(g.online_repeats):
+            adapter = OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online)
+            path, _, _ = adapt_online(adapter, body, stream_seed(c["seed"], "generalisation_online", index, r),
+                                      online.control_steps, robot, shoes, collect)
+            ends.append(path[-1])
+        ends = np.array(ends)
+        row["online_pb"][name] = ends.tolist()
+        row["online_spread"][name] = float(max(np.linalg.norm(a - b) for a in ends for b in ends))
+        near = nearest_state_index(trained.grid, (spine, offset))
+        row["trained"][name] = bool(np.allclose(trained.grid[near], (spine, offset)))
+        for kind, pb in (("online", ends[0]), ("nearest", trained.pb[near])):
+            gates: list = []
+            m = pushed(_controller(trained.model, pb, control, gate, g, collect, gates))
+            if gate:
+                m["gate_held_steps"] = int(sum(x.held_steps for x in gates))
+                m["gate_clipped_steps"] = int(sum(x.clipped_steps for x in gates))
+            row["runs"][f"{name}_{kind}"] = m
+            row["standing_z_error"][f"{name}_{kind}"] = standing_z_error(
+                trained.model, pb, robot, shoes, body, g.standing_steps, trial_seed)
+    none = row["runs"]["none"]
+    for m in row["runs"].values():
+        m["ratio_to_none"] = m["E_z"] / none["E_z"]
+    return row
+
+
+def _clearly_below(a: dict, b: dict) -> bool:
+    """a's E_z below b's by more than twice the standard error of the difference."""
+    n = min(a["trials"], b["trials"])
+    return b["E_z"] - a["E_z"] > 2.0 * np.sqrt((a["E_z_std"] ** 2 + b["E_z_std"] ** 2) / n)
+
+
+def summarise(states: list[dict]) -> dict:
+    """Per controller: mean and worst E_z / E_z(None), falls, and the states where it is
+    clearly (> 2 SE) better or worse than None, and better than the tuned PD."""
+    summary = {}
+    for name in states[0]["runs"]:
+        ratios = [s["runs"][name]["ratio_to_none"] for s in states]
+        summary[name] = {
+            "mean_ratio": float(np.mean(ratios)), "worst_ratio": float(np.max(ratios)),
+            "falls": int(sum(s["runs"][name]["falls"] for s in states)),
+            "diverged": int(sum(s["runs"][name]["diverged"] for s in states)),
+            "states_better_than_none": int(sum(_clearly_below(s["runs"][name], s["runs"]["none"]) for s in states)),
+            "states_worse_than_none": int(sum(_clearly_below(s["runs"]["none"], s["runs"][name]) for s in states)),
+            "states_better_than_pd": int(sum(_clearly_below(s["runs"][name], s["runs"]["pd_tuned"]) for s in states)),
+            "states": len(states),
+        }
+    for design in states[0]["online_spread"]:
+        spreads = [s["online_spread"][design] for s in states]
+        summary[f"{design}_online"]["online_spread_max"] = float(np.max(spreads))
+        summary[f"{design}_online"]["online_spread_mean"] = float(np.mean(spreads))
+        for kind in ("online", "nearest"):
+            bias = [abs(s["standing_z_error"][f"{design}_{kind}"]["bias_m"]) for s in states]
+            summary[f"{design}_{kind}"]["standing_z_bias_max_m"] = float(np.max(bias))
+            summary[f"{design}_{kind}"]["standing_z_bias_rms_m"] = float(np.sqrt(np.mean(np.square(bias))))
+    return summary
+
+
+def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams, online: OnlineParams,
+        control: ControlParams, push: PushParams, generalisation: GeneralisationParams, model_dir: str | Path,
+        control_setup_path: str | Path, progress: bool = True) -> GeneralisationResult:
+    """E9 over the grid of ``generalisation``, with the tuned PD of E5 (metrics/control_setup.json)."""
+    import multiprocessing
+
+    from tqdm.auto import tqdm
+
+    g = generalisation
+    tuned = read_json(control_setup_path)["pd_tuned"]
+    designs = {name: (TrainedModel.load(Path(model_dir) / f"{d.run}.pt"), d.gate) for name, d in g.designs.items()}
+    _CONTEXT.update(seed=seed, robot=robot, shoes=shoes, collect=collect, online=online, control=control, push=push,
+                    g=g, designs=designs, pd_gains=(tuned["kp"], tuned["kd"]))
+    jobs = [(i, sp, off) for i, (sp, off) in enumerate((sp, off) for sp in g.spine_pitch_deg
+                                                       for off in g.ankle_offset_deg)]
+    bar = tqdm(total=len(jobs), desc="E9 body states", disable=not progress)
+    if g.workers == 1:
+        states = []
+        for job in jobs:
+            states.append(_state_job(job))
+            bar.update(1)
+    else:
+        with multiprocessing.get_context("fork").Pool(g.workers) as pool:
+            states = []
+            for row in pool.imap(_state_job, jobs):  # in order: results do not depend on the worker
+                states.append(row)
+                bar.update(1)
+    bar.close()
+    trained_states = {name: trained.grid.tolist() for name, (trained, _) in designs.items()}
+    return GeneralisationResult(states, summarise(states), trained_states,
+                                (tuple(g.spine_pitch_deg), tuple(g.ankle_offset_deg)))
+
+
+def figures(result: GeneralisationResult) -> dict:
+    from ..analysis.plotting_generalisation import plot_generalisation, plot_standing_bias
+
+    return {"sim_generalisation": plot_generalisation(result),
+            "sim_generalisation_bias": plot_standing_bias(result)}
+
+
+def save(result: GeneralisationResult, metrics_path: str | Path, states_path: str | Path, figure_path: str | Path,
+         bias_figure_path: str | Path) -> None:
+    """The summary (metrics_path), every state's runs, standing errors and online p
+    (states_path), and the two figures."""
+    from ..analysis.plotting import save_figure
+
+    write_json(metrics_path, {"summary": result.summary})
+    write_json(states_path, {"states": result.states, "trained_states": result.trained_states,
+                             "grid": {"spine_pitch_deg": list(result.grid[0]),
+                                      "ankle_offset_deg": list(result.grid[1])}})
+    figs = figures(result)
+    save_figure(figs["sim_generalisation"], figure_path)
+    save_figure(figs["sim_generalisation_bias"], bias_figure_path)

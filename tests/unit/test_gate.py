@@ -1,0 +1,95 @@
+"""The validity gate (ours) and the drawn body states of our design."""
+
+import numpy as np
+import pytest
+
+from conftest import PARAMS
+from dpmpbkit.control import ValidityGate
+from dpmpbkit.robot import drawn_body_states, nearest_state_index
+from dpmpbkit.seeding import stream
+
+
+class Scripted:
+    """A controller that always wants ``u`` and predicts z_x = ``guess``."""
+
+    def __init__(self, u, guess):
+        self.u, self.guess, self.predicted, self.applied_u = u, guess, None, []
+
+    def reset(self, z_ref):
+        self.predicted = None
+
+    def record(self, s, u):
+        self.predicted = np.array([self.guess, 0.0])
+
+    def act(self, s):
+        self.predicted = np.array([self.guess, 0.0])
+        return self.u
+
+    def applied(self, u):
+        self.applied_u.append(u)
+
+
+def test_the_gate_follows_a_model_that_predicts_well_and_clips_its_commands():
+    inner = Scripted(u=0.04, guess=0.010)
+    gate = ValidityGate(inner, threshold_m=0.015, window=3, u_min=-0.025, u_max=0.025, latch=False)
+    gate.reset(np.zeros(2))
+    gate.record(np.array([0.011, 0.0]), 0.0)
+    assert gate.act(np.array([0.012, 0.0])) == 0.025  # clipped to the trained range
+    assert inner.applied_u == [0.025] and gate.clipped_steps == 1 and gate.held_steps == 0
+
+
+def test_the_gate_holds_while_the_model_misses_and_tells_the_controller():
+    inner = Scripted(u=0.01, guess=0.05)  # predicts 5 cm where the robot stands at 0
+    gate = ValidityGate(inner, threshold_m=0.015, window=3, u_min=-0.025, u_max=0.025, latch=False)
+    gate.reset(np.zeros(2))
+    for _ in range(3):
+        gate.record(np.zeros(2), 0.0)
+    assert gate.holding and gate.model_error_m == pytest.approx(0.05)
+    assert gate.act(np.zeros(2)) == 0.0 and inner.applied_u == [0.0] and gate.held_steps == 1
+    inner.guess = 0.0  # the model fits again: after the window has forgotten the misses, it acts
+    for _ in range(3):
+        u = gate.act(np.zeros(2))
+    assert u == 0.01 and not gate.holding
+
+
+def test_the_median_keeps_a_single_surprise_from_closing_the_gate():
+    inner = Scripted(u=0.01, guess=0.0)
+    gate = ValidityGate(inner, threshold_m=0.015, window=5, u_min=-0.025, u_max=0.025, latch=False)
+    gate.reset(np.zeros(2))
+    for z in (0.0, 0.0, 0.10, 0.0):  # one push-sized jump among good predictions
+        gate.record(np.array([z, 0.0]), 0.0)
+    assert not gate.holding and gate.act(np.zeros(2)) == 0.01
+
+
+def test_drawn_states_put_one_state_in_every_stratum_of_each_axis():
+    d = PARAMS.drawn_states
+    states = drawn_body_states(d, "Hard-Bare", stream(0, "drawn_states"))
+    assert len(states) == d.n_states
+    for values, (lo, hi) in (([s.spine_pitch_deg for s in states], d.spine_pitch_range_deg),
+                             ([s.ankle_offset_deg for s in states], d.ankle_offset_range_deg)):
+        strata = np.floor((np.array(values) - lo) / (hi - lo) * d.n_states).clip(0, d.n_states - 1)
+        assert sorted(strata) == list(range(d.n_states))
+    again = drawn_body_states(d, "Hard-Bare", stream(0, "drawn_states"))
+    other = drawn_body_states(d, "Hard-Bare", stream(1, "drawn_states"))
+    assert again == states and other != states
+
+
+def test_nearest_state():
+    grid = np.array([[0.0, 0.0], [5.0, -5.0], [-5.0, 5.0]])
+    assert nearest_state_index(grid, (4.0, -3.0)) == 1 and nearest_state_index(grid, (0.5, 0.5)) == 0
+
+
+def test_a_latched_gate_decides_once_from_the_standing_steps():
+    inner = Scripted(u=0.01, guess=0.0)
+    gate = ValidityGate(inner, threshold_m=0.015, window=3, u_min=-0.025, u_max=0.025, latch=True)
+    gate.reset(np.zeros(2))
+    for _ in range(3):
+        gate.record(np.zeros(2), 0.0)  # standing: the model fits
+    assert gate.act(np.zeros(2)) == 0.01
+    for _ in range(3):  # after the push its predictions miss: the latched gate keeps following it
+        assert gate.act(np.array([0.10, 0.0])) == 0.01
+    gate.reset(np.zeros(2))
+    inner.guess = 0.05
+    for _ in range(3):
+        gate.record(np.zeros(2), 0.0)
+    assert gate.act(np.zeros(2)) == 0.0 and gate.act(np.zeros(2)) == 0.0
