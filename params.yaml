@@ -149,7 +149,7 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
   online_repeats: 3                   # online adaptations from p = 0 per state, from different seeds
   gate_threshold_m: 0.015             # validity gate (ours): hold theta_ref = 0 while the median |1-step
   gate_window: 10                     #   z_x prediction error| of the last gate_window steps exceeds this
-  gate_latch: false                   # true: decide once per trial, from the steps standing before the push
+  gate_latch: true                    # decide once per trial, from the steps standing before the push (false: every step)
   designs:                            # name: the training run whose model is used, validity gate on/off
     paper: {run: proposed, gate: false}   # E1/E2 as the paper ran them (3 x 3 grid of body states)
     paper_gated: {run: proposed, gate: true}   # ablation: the paper's model with our validity gate
