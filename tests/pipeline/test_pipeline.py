@@ -108,3 +108,13 @@ def test_a_second_repro_has_nothing_to_do(pipeline):
     run = subprocess.run([sys.executable, "-m", "dvc", "status"], cwd=pipeline, capture_output=True, text=True)
     assert run.returncode == 0
     assert "up to date" in run.stdout, run.stdout
+
+
+def test_every_executed_notebook_shows_its_figures(pipeline):
+    """Figures are shown from the stage's result as PNG outputs, whatever matplotlib's backend."""
+    executed = sorted((pipeline / "outputs/notebooks").glob("*.ipynb"))
+    assert len(executed) == 17
+    for nb in executed:
+        doc = json.loads(nb.read_text())
+        images = sum("image/png" in o.get("data", {}) for c in doc["cells"] for o in c.get("outputs", []))
+        assert images >= 1, nb.name
