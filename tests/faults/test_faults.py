@@ -134,14 +134,17 @@ def test_a_data_file_of_the_wrong_shape_is_named(work):
 
 @pytest.mark.parametrize("sig, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_interrupting_a_run_exits_with_one_line_and_leaves_no_file(work, sig, status):
-    proc = subprocess.Popen([sys.executable, "-m", "dpmpbkit", "push", "--trials", "50", "--out", "long.npz",
-                             "--quiet"], cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    out = f"long_{status}.npz"
+    # 20 000 trials take far longer than the test waits: the signal always arrives inside them
+    proc = subprocess.Popen([sys.executable, "-m", "dpmpbkit", "push", "--trials", "20000", "--out", out, "--quiet"],
+                            cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(6)  # past the imports, inside the trials
+    assert proc.poll() is None, "the run ended before the signal"
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == status, err
     assert "interrupted" in one_line_error(err) or "terminated" in one_line_error(err)
-    assert not (work / "long.npz").exists() and not list(work.glob("*.tmp"))
+    assert not (work / out).exists() and not list(work.glob("*.tmp"))
 
 
 def test_a_diverged_simulation_is_a_fall_never_a_good_trial(work):
