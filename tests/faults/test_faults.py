@@ -136,12 +136,18 @@ def test_a_data_file_of_the_wrong_shape_is_named(work):
 def test_interrupting_a_run_exits_with_one_line_and_leaves_no_file(work, sig, status):
     out = f"long_{status}.npz"
     # 20 000 trials take far longer than the test waits: the signal always arrives inside them
+    # As from a terminal: a job started in the background of a script inherits SIGINT ignored
+    # (POSIX), and Python then never raises KeyboardInterrupt; give the child the default.
     proc = subprocess.Popen([sys.executable, "-m", "dpmpbkit", "push", "--trials", "20000", "--out", out, "--quiet"],
-                            cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(6)  # past the imports, inside the trials
     assert proc.poll() is None, "the run ended before the signal"
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
+    try:
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
     assert proc.returncode == status, err
     assert "interrupted" in one_line_error(err) or "terminated" in one_line_error(err)
     assert not (work / out).exists() and not list(work.glob("*.tmp"))
