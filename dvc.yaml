@@ -5,14 +5,26 @@
 # (tests/pipeline/test_dvc_deps.py keeps that list true). The training runs are
 # params.yaml's train_runs.
 vars:
-  - nb: mkdir -p outputs/notebooks && papermill --kernel dpmpbkit --log-level WARNING --cwd .
+  - nb: tools/run_notebook.sh  # papermill, then nbstripout of run-to-run metadata
 
-# `dvc plots show` draws the training curves: train and held-out MSE per epoch, every run.
+# `dvc plots show` draws the training curves (train and held-out MSE per epoch, every run,
+# once each) and shows the study's figures as images.
 plots:
   - metrics/curves:
       x: epoch
       y: [train_mse, holdout_mse]
+      x_label: epoch
       y_label: MSE (normalised units)
+  - figures/sim_collect.png
+  - figures/sim_pb_map.png
+  - figures/sim_pb.png
+  - figures/sim_control1.png
+  - figures/sim_control2.png
+  - figures/sim_control3.png
+  - figures/act_pb.png
+  - figures/act_control.png
+  - figures/sim_generalisation.png
+  - figures/sim_generalisation_bias.png
 
 stages:
   collect:
@@ -23,6 +35,7 @@ stages:
         -p method ${item} -p out_path data/collect/${item}.npz
       deps:
         - notebooks/01_collect.ipynb
+        - tools/run_notebook.sh
         - src/dpmpbkit/__init__.py
         - src/dpmpbkit/analysis
         - src/dpmpbkit/config
@@ -58,6 +71,7 @@ stages:
       -p method proposed -p experiment shoes -p out_path data/collect/shoes.npz
     deps:
       - notebooks/01_collect.ipynb
+      - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis
       - src/dpmpbkit/config
@@ -91,6 +105,7 @@ stages:
       -p method proposed -p experiment drawn -p out_path data/collect/drawn.npz
     deps:
       - notebooks/01_collect.ipynb
+      - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis
       - src/dpmpbkit/config
@@ -122,6 +137,7 @@ stages:
     cmd: ${nb} notebooks/01_collect_summary.ipynb outputs/notebooks/01_collect_summary.ipynb
     deps:
       - notebooks/01_collect_summary.ipynb
+      - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis
       - src/dpmpbkit/config
@@ -153,6 +169,7 @@ stages:
         -p model_path data/models/${key}.pt -p curve_path metrics/curves/train_${key}.csv
       deps:
         - notebooks/02_train.ipynb
+        - tools/run_notebook.sh
         - src/dpmpbkit/__init__.py
         - src/dpmpbkit/analysis
         - src/dpmpbkit/config
@@ -172,14 +189,14 @@ stages:
       outs:
         - data/models/${key}.pt
         - outputs/notebooks/02_train_${key}.ipynb
-      plots:
-        - metrics/curves/train_${key}.csv:
+        - metrics/curves/train_${key}.csv:  # drawn by the top-level plots: entry
             cache: false
 
   pb_map:
     cmd: ${nb} notebooks/03_pb_map.ipynb outputs/notebooks/03_pb_map.ipynb
     deps:
       - notebooks/03_pb_map.ipynb
+      - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis
       - src/dpmpbkit/config
@@ -211,6 +228,7 @@ stages:
     cmd: ${nb} notebooks/04_online.ipynb outputs/notebooks/04_online.ipynb
     deps:
       - notebooks/04_online.ipynb
+      - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis
       - src/dpmpbkit/config
@@ -246,6 +264,7 @@ stages:
     cmd: ${nb} notebooks/05_push.ipynb outputs/notebooks/05_push.ipynb
     deps:
       - notebooks/05_push.ipynb
+      - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis
       - src/dpmpbkit/config
@@ -289,6 +308,7 @@ stages:
     cmd: ${nb} notebooks/06_shoes.ipynb outputs/notebooks/06_shoes.ipynb
     deps:
       - notebooks/06_shoes.ipynb
+      - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis
       - src/dpmpbkit/config
@@ -327,6 +347,7 @@ stages:
     cmd: ${nb} notebooks/07_generalisation.ipynb outputs/notebooks/07_generalisation.ipynb
     deps:
       - notebooks/07_generalisation.ipynb
+      - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis
       - src/dpmpbkit/config
@@ -361,4 +382,35 @@ stages:
           cache: false
     metrics:
       - metrics/generalisation.json:
+          cache: false
+
+  summary:                            # the study at a glance: headline numbers and this seed's claims
+    cmd: ${nb} notebooks/08_summary.ipynb outputs/notebooks/08_summary.ipynb
+    deps:
+      - notebooks/08_summary.ipynb
+      - tools/run_notebook.sh
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/names.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/summary.py
+      - metrics/collect.json
+      - metrics/train.json
+      - metrics/pb.json
+      - metrics/online.json
+      - metrics/control.json
+      - metrics/shoes.json
+      - metrics/generalisation.json
+    params:
+      - collect.methods
+      - push.wrong_pb_states_deg
+      - generalisation.designs
+    outs:
+      - outputs/notebooks/08_summary.ipynb
+    metrics:
+      - metrics/summary.json:
           cache: false

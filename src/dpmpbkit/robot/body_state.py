@@ -31,6 +31,14 @@ class BodyState:
         parts.append(self.shoe)
         return "_".join(parts)
 
+    @property
+    def label(self) -> str:
+        """For figures and tables, e.g. "spine +2.5°, offset -1°, Hard-Bare"."""
+        parts = [f"spine {self.spine_pitch_deg:+g}°", f"offset {self.ankle_offset_deg:+g}°"]
+        if self.elbow_pitch_deg:
+            parts.append(f"elbow {self.elbow_pitch_deg:+g}°")
+        return ", ".join(parts + [self.shoe])
+
 
 # What the robot supports (robot/mjcf.py): the spine servo's joint range, the elbows', and
 # for the calibration offset the lean the feet can carry: the ZMP reaches 0.14 m ahead of
