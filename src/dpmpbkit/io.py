@@ -32,6 +32,11 @@ def _write_atomically(path: str | Path, write, binary: bool = False) -> None:
             os.remove(tmp)
 
 
+def write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically."""
+    _write_atomically(path, lambda fh: fh.write(text))
+
+
 def write_json(path: str | Path, obj) -> None:
     """Write ``obj`` as indented JSON to ``path`` atomically."""
 

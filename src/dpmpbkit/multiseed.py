@@ -1,10 +1,12 @@
 """The whole pipeline over several seeds, through DVC's experiment queue, and the claims table.
 
-``python -m dpmpbkit claims --seeds 0 1 2`` queues one experiment per seed
-(``dvc exp run --queue -n seed-<n> -S seed=<n>``), starts the queue, waits for it, reads
-every experiment's metric files from ``dvc exp show --json``, and writes the claims
-table (mean ± spread over seeds) to ``metrics/claims.md`` and into the README between
-its claims markers. ``--no-run`` only gathers experiments that have already run.
+``python -m dpmpbkit claims --seeds 0 1 2`` takes the workspace's own seed (params.yaml's
+``seed``) from metrics/ (the last ``make repro``), queues one experiment for each other seed
+(``dvc exp run --queue -n seed-<n> -S seed=<n>``), starts the queue, waits for it, reads each
+experiment's metric files from ``dvc exp show --json`` and keeps them in
+``metrics/seeds/seed-<n>/`` (committed, so any clone can rebuild the table: ``--no-run``).
+It writes the claims table (mean ± spread over seeds) to ``metrics/claims.md``, and into the
+README between its claims markers only when asked (``--update-readme``).
 """
 
 from __future__ import annotations
@@ -16,9 +18,11 @@ import time
 from pathlib import Path
 
 from .analysis.claims import evaluate_claims, render_markdown
+from .io import write_json, write_text
 
 METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation")
 BEGIN, END = "<!-- claims:begin -->", "<!-- claims:end -->"
+SEEDS_DIR = Path("metrics/seeds")
 
 
 def _dvc(*args: str, check: bool = True) -> str:
@@ -86,28 +90,44 @@ def gather_experiments(seeds: list[int]) -> dict[int, dict]:
     return found
 
 
-def workspace_metrics(root: str | Path = ".") -> dict:
-    """The metric files of the workspace (the last `make repro`)."""
+def workspace_metrics(root: str | Path = ".", subdir: str = "metrics") -> dict:
+    """The metric files of the workspace (the last `make repro`): ``<root>/<subdir>/<name>.json``."""
     run = {}
     for name in METRIC_FILES:
-        path = Path(root) / "metrics" / f"{name}.json"
+        path = Path(root) / subdir / f"{name}.json"
         if path.exists():
             run[name] = json.loads(path.read_text())
     return run
 
 
+def save_seed_metrics(seed: int, run: dict, seeds_dir: str | Path = SEEDS_DIR) -> None:
+    """Keep one seed's metric files as ``<seeds_dir>/seed-<n>/<name>.json``."""
+    for name, content in run.items():
+        write_json(Path(seeds_dir) / f"seed-{seed}" / f"{name}.json", content)
+
+
+def load_seed_metrics(seeds: list[int], seeds_dir: str | Path = SEEDS_DIR) -> dict[int, dict]:
+    """The kept metric files of ``seeds`` (those found), seed -> {name: content}."""
+    found = {}
+    for seed in seeds:
+        folder = Path(seeds_dir) / f"seed-{seed}"
+        if folder.is_dir():
+            found[seed] = workspace_metrics(folder, subdir="")
+    return found
+
+
 def write_claims(runs: dict[int, dict], wrong_pb_states_deg, table_path: str | Path = "metrics/claims.md",
-                 readme: str | Path | None = "README.md") -> str:
-    """Render the claims table for ``runs`` (seed -> metric files), write it, update the README block;
+                 readme: str | Path | None = None) -> str:
+    """Render the claims table for ``runs`` (seed -> metric files), write it to ``table_path`` and,
+    when ``readme`` is given, into its claims block;
     ``wrong_pb_states_deg`` are E6's states (params.yaml's push.wrong_pb_states_deg)."""
     seeds = sorted(runs)
     text = render_markdown(evaluate_claims([runs[s] for s in seeds], wrong_pb_states_deg), seeds)
-    Path(table_path).parent.mkdir(parents=True, exist_ok=True)
-    Path(table_path).write_text(text)
+    write_text(table_path, text)
     if readme is not None and Path(readme).exists():
         body = Path(readme).read_text()
         if BEGIN in body and END in body:
             head, rest = body.split(BEGIN, 1)
             _, tail = rest.split(END, 1)
-            Path(readme).write_text(f"{head}{BEGIN}\n{text}{END}{tail}")
+            write_text(readme, f"{head}{BEGIN}\n{text}{END}{tail}")
     return text
