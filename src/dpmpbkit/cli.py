@@ -1,4 +1,5 @@
-"""Command line: ``python -m dpmpbkit --help``. Calls the same stage functions as the notebooks.
+"""Command line: ``python -m dpmpbkit --help``. Calls the same stage functions as the notebooks
+(the arguments and their help: :mod:`dpmpbkit.cli_parser`).
 
 Every option that has a key in params.yaml takes its default from there (``--params``);
 a flag overrides that one value.
@@ -6,15 +7,14 @@ a flag overrides that one value.
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
 import os
 import signal
 import sys
 from pathlib import Path
 
-from .config import COLLECTION_METHODS, ConfigError, load_params
+from .cli_parser import build_parser
+from .config import ConfigError, load_params
 
 # flag -> the params.yaml key whose value (and rule) it takes
 FLAG_KEYS = {"force": "push.force_n", "duration": "push.duration_s", "link": "push.link", "trials": "push.trials",
@@ -39,13 +39,6 @@ def _params(args):
                 rule = text.split(":", 1)[1].strip()
                 raise ConfigError(f"--{flag.replace('_', '-')} {given[key]}: {rule} (the rule of {key})") from None
         raise
-
-
-def _finite(text: str) -> float:
-    value = float(text)
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
-    return value
 
 
 def _existing(path: str | None, what: str) -> None:
@@ -96,16 +89,6 @@ def _cmd_train(args) -> int:
     print(json.dumps({**result.trained.evaluation, "train_seconds": result.train_seconds,
                       "pb": result.trained.pb.tolist()}, indent=1))
     return 0
-
-
-def _pair(text: str) -> tuple[float, float]:
-    try:
-        a, b = (float(x) for x in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected two numbers as SPINE,OFFSET, got {text!r}") from None
-    if not (math.isfinite(a) and math.isfinite(b)):
-        raise argparse.ArgumentTypeError(f"expected two finite numbers as SPINE,OFFSET, got {text!r}")
-    return a, b
 
 
 def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb_state_deg=None,
@@ -182,25 +165,43 @@ def _cmd_push(args) -> int:
 
 def _cmd_claims(args) -> int:
     from .analysis.claims import evaluate_claims, render_markdown
-    from .multiseed import gather_experiments, queue_seeds, workspace_metrics, write_claims
+    from .multiseed import (gather_experiments, load_seed_metrics, queue_seeds, save_seed_metrics, workspace_metrics,
+                            write_claims)
 
     p = load_params(args.params)
     wrong = p.push.wrong_pb_states_deg
     if args.workspace:
         print(render_markdown(evaluate_claims([workspace_metrics()], wrong), [p.seed]))
         return 0
-    if not args.no_run:
-        queue_seeds(args.seeds, jobs=args.jobs)
-    runs = gather_experiments(args.seeds)
-    missing = sorted(set(args.seeds) - set(runs))
+    others = [s for s in args.seeds if s != p.seed]
+    if args.no_run:
+        runs = load_seed_metrics(others)
+        where = "metrics/seeds/seed-<n>/ (run them: claims without --no-run)"
+    else:
+        if others:
+            queue_seeds(others, jobs=args.jobs)
+        runs = gather_experiments(others)
+        for seed, run in runs.items():
+            save_seed_metrics(seed, run)
+        where = "`dvc exp show` and `dvc queue status`"
+    missing = sorted(set(others) - set(runs))
     if missing:
-        raise RuntimeError(f"no finished experiment for seed(s) {missing}; see `dvc exp show` and `dvc queue status`")
-    if args.with_workspace:
-        if p.seed in runs:
-            raise ValueError(f"--with-workspace: the workspace's seed {p.seed} is also in --seeds")
+        raise RuntimeError(f"no metrics for seed(s) {missing}; see {where}")
+    if p.seed in args.seeds:
         runs[p.seed] = workspace_metrics()
-    print(write_claims(runs, wrong, readme=None if args.no_readme else "README.md"))
+        if not runs[p.seed]:
+            raise RuntimeError(f"no metrics of the workspace's seed {p.seed} in metrics/; run `make repro` first")
+    print(write_claims(runs, wrong, readme="README.md" if args.update_readme else None))
     return 0
+
+
+def _cmd_verify(args) -> int:
+    from .verify import render, verify
+
+    p = load_params(args.params)
+    report = verify(".", args.rev, p.push.wrong_pb_states_deg)
+    print(render(report, args.rtol, args.rev))
+    return 0 if report.ok(args.rtol) else 1
 
 
 def _cmd_bench(args) -> int:
@@ -230,85 +231,8 @@ def _cmd_compile(args) -> int:
     return 0
 
 
-class _OneLineParser(argparse.ArgumentParser):
-    """Bad arguments: one line ``error: ...`` and status 2 (no usage dump)."""
-
-    def error(self, message):
-        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = _OneLineParser(prog="python -m dpmpbkit", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-
-    p = sub.add_parser("check-params", help="validate a params.yaml and exit")
-    p.add_argument("--params", default="params.yaml")
-    p.set_defaults(func=_cmd_check_params)
-
-    p = sub.add_parser("collect", help="E1: collect the simulated body states with one method (or E8's shoe states)")
-    p.add_argument("method", choices=COLLECTION_METHODS)
-    p.add_argument("--experiment", choices=["sim", "shoes", "drawn"], default="sim",
-                   help="sim: the 9 states of E1; shoes: the 12 shoe x posture states of E8; drawn: ours, drawn_states")
-    p.add_argument("--params", default="params.yaml")
-    p.add_argument("--out", required=True, help="output .npz")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_collect)
-
-    p = sub.add_parser("train", help="E2: train one DPMPB on collected data (a run of the train stage)")
-    p.add_argument("run", help="a training run of params.yaml's train_runs (random, gradual, proposed, "
-                               "proposed_nopb, shoes); *_nopb keeps p at 0")
-    p.add_argument("--params", default="params.yaml")
-    p.add_argument("--data", required=True, help="collected .npz")
-    p.add_argument("--out", required=True, help="model file (.pt)")
-    p.add_argument("--curve", help="loss curve .csv (default: next to the model)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_train)
-
-    p = sub.add_parser("push", help="a push test on any body state with any controller; prints the metrics as JSON")
-    p.add_argument("--params", default="params.yaml")
-    p.add_argument("--spine", type=_finite, default=0.0, help="spine pitch theta_s-p [deg]")
-    p.add_argument("--offset", type=_finite, default=0.0, help="ankle calibration offset theta^offset_a-p [deg]")
-    p.add_argument("--elbow", type=_finite, default=0.0, help="elbow pitch theta_e-p [deg]")
-    p.add_argument("--shoe", help="a shoe of params.yaml (default: collect.shoe)")
-    p.add_argument("--force", type=float, help="push force [N] (default: push.force_n)")
-    p.add_argument("--duration", type=float, help="push duration [s] (default: push.duration_s)")
-    p.add_argument("--link", help="the link pushed: chest, torso, pelvis, ... (default: push.link)")
-    p.add_argument("--controller", choices=["none", "pd", "dpmpb"], default="none")
-    p.add_argument("--kp", type=_finite, help="pd: K_P [rad/m]")
-    p.add_argument("--kd", type=_finite, help="pd: K_D [rad/(m/s)]")
-    p.add_argument("--model", help="dpmpb: a trained model file, e.g. data/models/proposed.pt")
-    p.add_argument("--pb-state", type=_pair, metavar="SPINE,OFFSET", help="dpmpb: use the trained p of this state")
-    p.add_argument("--pb-online", action="store_true", help="dpmpb: adapt p online from 0 in this body state first")
-    p.add_argument("--c-f", type=float, help="dpmpb: C_f (default: control.c_f)")
-    p.add_argument("--c-l", type=float, help="dpmpb: C_l (default: control.c_l)")
-    p.add_argument("--c-u", type=float, help="dpmpb: C_u (default: control.c_u)")
-    p.add_argument("--trials", type=int, help="push trials (default: push.trials)")
-    p.add_argument("--steps", type=int, help="control steps after the push starts (default: push.steps)")
-    p.add_argument("--seed", type=int, help="seed of the trials (default: seed)")
-    p.add_argument("--out", help="save the raw trajectories (.npz)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(func=_cmd_push)
-
-    p = sub.add_parser("claims", help="the claims table: over seeds via DVC's experiment queue, "
-                                      "or --workspace for the last make repro")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    p.add_argument("--jobs", type=int, default=1, help="experiments run in parallel by the queue")
-    p.add_argument("--no-run", action="store_true", help="only gather experiments that have already run")
-    p.add_argument("--no-readme", action="store_true", help="do not update the README's table")
-    p.add_argument("--workspace", action="store_true", help="print the table of the workspace's metrics (one seed)")
-    p.add_argument("--with-workspace", action="store_true",
-                   help="add the workspace's own run (the seed of params.yaml; run `make repro` first) to --seeds")
-    p.add_argument("--params", default="params.yaml")
-    p.set_defaults(func=_cmd_claims)
-
-    p = sub.add_parser("bench", help="benchmarks that print figures (same as python -m dpmpbkit.bench)")
-    p.add_argument("parts", nargs="*", default=["sim"])
-    p.set_defaults(func=_cmd_bench)
-
-    p = sub.add_parser("compile", help="compile the numba kernels into their disk cache (make does this once)")
-    p.add_argument("--params", default="params.yaml")
-    p.set_defaults(func=_cmd_compile)
-    return parser
+COMMANDS = {"check-params": _cmd_check_params, "collect": _cmd_collect, "train": _cmd_train, "push": _cmd_push,
+            "claims": _cmd_claims, "verify": _cmd_verify, "bench": _cmd_bench, "compile": _cmd_compile}
 
 
 def _terminate(signum, frame):
@@ -320,9 +244,10 @@ def main(argv: list[str] | None = None) -> int:
     written; Ctrl-C: status 130, SIGTERM: 143 (every output is written atomically, so an
     interrupted run leaves nothing half-written)."""
     args = build_parser().parse_args(argv)
+    func = COMMANDS[args.command]
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        return args.func(args)
+        return func(args)
     except (ConfigError, FileNotFoundError, ValueError, RuntimeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -1,0 +1,176 @@
+"""The command line's arguments and help (``python -m dpmpbkit <command> --help``): plain
+text, every default shown (for options backed by params.yaml, its value there), an
+example per command. Parsing only; :mod:`dpmpbkit.cli` runs the commands."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from .config import COLLECTION_METHODS, load_params
+from .robot.mjcf import LINKS
+
+DESCRIPTION = """dpmpbkit: the study "Learning of Balance Controller Considering Changes in Body State
+for Musculoskeletal Humanoids" rebuilt in MuJoCo. Every command calls the same stage
+functions as the pipeline's notebooks; options backed by params.yaml take their default
+from there (--params), and a flag overrides that one value under the same rule."""
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Descriptions and examples as written; "(default: ...)" after every option that has one."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "default:" in text or action.default is None or action.default is False or action.default is argparse.SUPPRESS or action.required:
+            return text
+        if isinstance(action.default, list):
+            return f"{text} (default: {' '.join(map(str, action.default))})"
+        return text + " (default: %(default)s)"
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """Bad arguments: one line ``error: ...`` and status 2 (no usage dump)."""
+
+    def error(self, message):
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
+def finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def pair(text: str) -> tuple[float, float]:
+    try:
+        a, b = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected two numbers as SPINE,OFFSET, got {text!r}") from None
+    if not (math.isfinite(a) and math.isfinite(b)):
+        raise argparse.ArgumentTypeError(f"expected two finite numbers as SPINE,OFFSET, got {text!r}")
+    return a, b
+
+
+def _defaults_from(params_path: str = "params.yaml"):
+    """params.yaml of the working folder, to show its values in the help (None if unreadable)."""
+    try:
+        return load_params(params_path)
+    except Exception:  # help must work anywhere; the command itself reports a bad file
+        return None
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p0 = _defaults_from()
+
+    def of(text: str, value) -> str:  # "... (default: push.force_n of params.yaml, now 30)"
+        return f"{text} (default: {value[0]} of params.yaml" + (f", now {value[1]})" if p0 else ")")
+
+    def val(getter):
+        return getter(p0) if p0 else None
+
+    parser = OneLineParser(prog="python -m dpmpbkit", description=DESCRIPTION, formatter_class=_Formatter,
+                           epilog="python -m dpmpbkit <command> --help shows each command's options and an example.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="<command>")
+
+    def command(name, help_text, example, description=None):
+        return sub.add_parser(name, help=help_text, description=description or help_text, formatter_class=_Formatter,
+                              epilog="example:\n  " + example)
+
+    def params_option(p):
+        p.add_argument("--params", default="params.yaml", help="the params file")
+
+    p = command("check-params", "validate a params file and exit", "python -m dpmpbkit check-params --params my.yaml")
+    params_option(p)
+
+    p = command("collect", "E1: collect data in the simulated body states with one collection method (or E8's "
+                "shoe states, or our drawn states)",
+                "python -m dpmpbkit collect proposed --out /tmp/proposed.npz")
+    p.add_argument("method", choices=COLLECTION_METHODS, help="the collection method (paper section II-B)")
+    p.add_argument("--experiment", choices=["sim", "shoes", "drawn"], default="sim",
+                   help="sim: the 9 states of E1; shoes: the 12 shoe x posture states of E8; drawn: ours "
+                        "(drawn_states of params.yaml)")
+    params_option(p)
+    p.add_argument("--out", required=True, help="output data file (.npz)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    runs = ", ".join(p0.train_runs) if p0 else "see params.yaml"
+    p = command("train", "E2: train one DPMPB (weights W and one parametric bias p_k per body state) on collected data",
+                "python -m dpmpbkit train proposed --data /tmp/proposed.npz --out /tmp/proposed.pt")
+    p.add_argument("run", help=f"a training run of params.yaml's train_runs ({runs}); a run with learn_pb false "
+                               "keeps every p at 0")
+    params_option(p)
+    p.add_argument("--data", required=True, help="collected data file (.npz)")
+    p.add_argument("--out", required=True, help="model file to write (.pt)")
+    p.add_argument("--curve", help="loss curve .csv (default: <out>.curve.csv)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    shoes = ", ".join(p0.shoes) if p0 else "see params.yaml"
+    p = command("push", "a push test at any body state with any controller; prints the metrics (E_z, E_f, falls) as "
+                "JSON", "python -m dpmpbkit push --spine 2.5 --offset -1 --controller dpmpb "
+                "--model data/models/ours.pt --pb-online --trials 3")
+    params_option(p)
+    p.add_argument("--spine", type=finite, default=0.0, help="spine pitch theta_s-p [deg]")
+    p.add_argument("--offset", type=finite, default=0.0, help="ankle calibration offset theta^offset_a-p [deg]")
+    p.add_argument("--elbow", type=finite, default=0.0, help="elbow pitch theta_e-p [deg]")
+    p.add_argument("--shoe", help=of(f"the shoe, one of {shoes}", ("collect.shoe", val(lambda q: q.collect.shoe))))
+    p.add_argument("--force", type=float, help=of("push force [N]", ("push.force_n", val(lambda q: q.push.force_n))))
+    p.add_argument("--duration", type=float,
+                   help=of("push duration [s]", ("push.duration_s", val(lambda q: q.push.duration_s))))
+    p.add_argument("--link", help=of(f"the link pushed, one of {', '.join(LINKS)}",
+                                     ("push.link", val(lambda q: q.push.link))))
+    p.add_argument("--controller", choices=["none", "pd", "dpmpb"], default="none",
+                   help="none: theta_ref held at 0; pd: PD on z_x; dpmpb: the learned balance controller")
+    p.add_argument("--kp", type=finite, help="pd: K_P [rad/m] (required with pd; E5 tuned: metrics/control_setup.json)")
+    p.add_argument("--kd", type=finite, help="pd: K_D [rad/(m/s)] (required with pd)")
+    p.add_argument("--model", help="dpmpb: a trained model file, e.g. data/models/proposed.pt")
+    p.add_argument("--pb-state", type=pair, metavar="SPINE,OFFSET", help="dpmpb: use the trained p of this state")
+    p.add_argument("--pb-online", action="store_true", help="dpmpb: adapt p online from 0 in this body state first")
+    p.add_argument("--c-f", type=float, help=of("dpmpb: loss weight C_f", ("control.c_f", val(lambda q: q.control.c_f))))
+    p.add_argument("--c-l", type=float, help=of("dpmpb: loss weight C_l", ("control.c_l", val(lambda q: q.control.c_l))))
+    p.add_argument("--c-u", type=float, help=of("dpmpb: loss weight C_u", ("control.c_u", val(lambda q: q.control.c_u))))
+    p.add_argument("--trials", type=int, help=of("push trials", ("push.trials", val(lambda q: q.push.trials))))
+    p.add_argument("--steps", type=int,
+                   help=of("control steps after the push starts", ("push.steps", val(lambda q: q.push.steps))))
+    p.add_argument("--seed", type=int, help=of("seed of the trials", ("seed", val(lambda q: q.seed))))
+    p.add_argument("--out", help="save the raw trajectories (.npz)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    p = command("claims", "the claims table over seeds (DVC's experiment queue) into metrics/claims.md",
+                "python -m dpmpbkit claims --seeds 0 1 2 --jobs 2\n"
+                "  python -m dpmpbkit claims --no-run --update-readme   # from the committed seed files",
+                description="The paper's claims checked over several seeds. The workspace's own seed "
+                "(params.yaml: seed) is read from metrics/ (the last make repro); every other seed is run "
+                "as a DVC experiment (dvc exp run --queue -S seed=N) and its metric files are kept in "
+                "metrics/seeds/seed-N/. Writes metrics/claims.md; the README only with --update-readme.")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="seeds of the table")
+    p.add_argument("--jobs", type=int, default=1, help="experiments run in parallel by the queue")
+    p.add_argument("--no-run", action="store_true",
+                   help="run nothing: the other seeds from metrics/seeds/seed-N/ (committed)")
+    p.add_argument("--update-readme", action="store_true", help="also write the table into README.md's claims block")
+    p.add_argument("--workspace", action="store_true", help="only print the table of the workspace's metrics (one seed)")
+    params_option(p)
+
+    from .verify import CROSS_MACHINE_RTOL, SPREAD_RTOL
+
+    p = command("verify", "compare this work tree's metrics and figures with the committed ones",
+                "make repro && python -m dpmpbkit verify\n"
+                "  python -m dpmpbkit verify --rtol 0   # every value equal (the machine that committed them)",
+                description="Reproduction check after make repro: every value of metrics/*.json and "
+                "metrics/curves/*.csv against git's committed version (equal on the machine that committed "
+                "them), the figures' bytes, and the claim verdicts. Fails (status 1) on a relative change "
+                f"beyond --rtol (spreads over trials: beyond {SPREAD_RTOL:g}), a changed verdict or a missing file.")
+    p.add_argument("--rev", default="HEAD", help="the git revision holding the committed results")
+    p.add_argument("--rtol", type=finite, default=CROSS_MACHINE_RTOL,
+                   help="relative change allowed per value (measured between two CPUs: up to 2.1 %%)")
+    params_option(p)
+
+    p = command("bench", "benchmarks that print figures: sim (physics), control (the balance controller against "
+                "the paper-style loop), kernels, train", "python -m dpmpbkit bench control")
+    p.add_argument("parts", nargs="*", default=["sim"], choices=["sim", "control", "kernels", "train"],
+                   help="what to measure")
+
+    p = command("compile", "compile the numba kernels into their disk cache (make does this once)",
+                "python -m dpmpbkit compile")
+    params_option(p)
+    return parser
