@@ -8,7 +8,7 @@ STAMP := $(VENV)/.dpmpbkit-installed
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 export MPLBACKEND := Agg
 
-.PHONY: setup repro test bench clean-venv
+.PHONY: setup repro test bench plots verify clean-venv
 
 $(STAMP): environment.txt pyproject.toml
 	@test -x $(PY) || python3 -m venv $(VENV)
@@ -27,9 +27,18 @@ repro: setup
 	@ls figures/*.png
 	@echo "Metrics:            metrics/ (dvc metrics show)"
 	@ls metrics/*.json
-	@echo "Executed notebooks: outputs/notebooks/"
+	@echo "Executed notebooks: outputs/notebooks/ (08_summary: the study at a glance)"
 	@echo
-	@$(PY) -m dpmpbkit claims --workspace
+	@dvc metrics show metrics/summary.json
+	@echo
+	@# the reproduction check; informative here (another CPU moves numbers a little): make verify fails on it
+	-@$(PY) -m dpmpbkit verify
+
+verify: setup
+	$(PY) -m dpmpbkit verify
+
+plots: setup
+	tools/offline_plots.sh
 
 test: setup
 	pytest

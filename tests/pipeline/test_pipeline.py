@@ -40,7 +40,7 @@ def small_params(params_dict: dict) -> dict:
 def pipeline(params_dict, tmp_path_factory):
     """A copy of the project with small params, reproduced by `dvc repro`."""
     work = tmp_path_factory.mktemp("pipeline")
-    for name in ("dvc.yaml", "notebooks", "src"):
+    for name in ("dvc.yaml", "notebooks", "src", "tools"):
         src = ROOT / name
         dst = work / name
         dst.parent.mkdir(parents=True, exist_ok=True)
@@ -113,8 +113,49 @@ def test_a_second_repro_has_nothing_to_do(pipeline):
 def test_every_executed_notebook_shows_its_figures(pipeline):
     """Figures are shown from the stage's result as PNG outputs, whatever matplotlib's backend."""
     executed = sorted((pipeline / "outputs/notebooks").glob("*.ipynb"))
-    assert len(executed) == 17
-    for nb in executed:
+    assert len(executed) == 18
+    for nb in (n for n in executed if n.name != "08_summary.ipynb"):  # the summary is tables only
         doc = json.loads(nb.read_text())
         images = sum("image/png" in o.get("data", {}) for c in doc["cells"] for o in c.get("outputs", []))
         assert images >= 1, nb.name
+
+
+def test_executed_notebooks_hold_nothing_that_changes_from_run_to_run(pipeline):
+    """No timestamps, durations, random cell ids, progress bars or wall-clock numbers."""
+    for nb in sorted((pipeline / "outputs/notebooks").glob("*.ipynb")):
+        doc = json.loads(nb.read_text())
+        assert not {"start_time", "end_time", "duration"} & set(doc["metadata"].get("papermill", {})), nb.name
+        assert [c["id"] for c in doc["cells"]] == [str(i) for i in range(len(doc["cells"]))], nb.name
+        for cell in doc["cells"]:
+            assert not {"papermill", "execution"} & set(cell["metadata"]), nb.name
+            text = json.dumps(cell.get("outputs", []))
+            for volatile in ("it/s]", "s/it]", "TqdmWarning", "train_seconds", "[00:"):
+                assert volatile not in text, (nb.name, volatile)
+        tables = [o for c in doc["cells"] for o in c.get("outputs", []) if "text/markdown" in o.get("data", {})]
+        assert tables, f"{nb.name} shows no table"
+
+
+def test_a_forced_rerun_leaves_every_byte_as_it_was(pipeline):
+    """dvc repro -f of a stage rewrites its notebook, figure and metrics with the same bytes."""
+    import hashlib
+
+    def digest():
+        return {str(f.relative_to(pipeline)): hashlib.md5(f.read_bytes()).hexdigest()
+                for folder in ("outputs", "metrics", "figures") for f in (pipeline / folder).rglob("*") if f.is_file()
+                } | {"dvc.lock": hashlib.md5((pipeline / "dvc.lock").read_bytes()).hexdigest()}
+
+    before = digest()
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    for stage in ("collect_summary", "summary"):
+        run = subprocess.run([sys.executable, "-m", "dvc", "repro", "-f", "-s", stage], cwd=pipeline,
+                             capture_output=True, text=True, env=env)
+        assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    after = digest()
+    assert after == before, sorted(k for k in after if after[k] != before.get(k))
+
+
+def test_the_summary_holds_the_headline_numbers(pipeline):
+    summary = json.loads((pipeline / "metrics/summary.json").read_text())
+    assert set(summary) == {"collect_falls", "mse_1step", "E5_E_z_m", "E9_ratio_to_none", "claims"}
+    assert set(summary["collect_falls"]) == set(PARAMS.collect.methods)
+    assert summary["claims"]["measured"] >= 10 and 0 <= summary["claims"]["held"] <= summary["claims"]["measured"]

@@ -84,3 +84,24 @@ def test_generalisation_claim_per_design():
                                                                         ("ours design", "holds")]
     missing = [r for r in evaluate_claims([run()], WRONG) if r.claim.startswith("C12")]
     assert missing and all(r.verdict == "not measured" for r in missing)
+
+
+def test_claims_no_run_rebuilds_the_table_from_the_kept_seed_files(tmp_path, monkeypatch):
+    """`claims --no-run` needs nothing but the committed metric files; the README stays as it is."""
+    import shutil
+
+    from conftest import ROOT
+    from dpmpbkit.cli import main
+
+    shutil.copytree(ROOT / "metrics", tmp_path / "metrics")
+    shutil.copy(ROOT / "params.yaml", tmp_path / "params.yaml")
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{BEGIN}\nold table\n{END}\n")
+    (tmp_path / "metrics/claims.md").unlink()
+    monkeypatch.chdir(tmp_path)
+    assert main(["claims", "--no-run", "--seeds", "0", "1", "2"]) == 0
+    assert (tmp_path / "metrics/claims.md").read_text() == (ROOT / "metrics/claims.md").read_text()
+    assert "old table" in readme.read_text()
+    assert main(["claims", "--no-run", "--seeds", "0", "1", "2", "--update-readme"]) == 0
+    assert "old table" not in readme.read_text() and "seeds 0, 1, 2" in readme.read_text()
+    assert main(["claims", "--no-run", "--seeds", "0", "7"]) == 2  # seed 7 was never run

@@ -38,48 +38,62 @@ def show(fig, dpi: int = 120) -> None:
 def plot_collection(datasets: dict[str, Dataset], control_period_s: float):
     """Fig. "sim-collect": theta_ref and z_x over time for each collection method.
 
-    Left and middle: all body states one after another; dotted lines separate them and
-    red ticks mark falls (the robot was stood up again there). Right: one body state
-    (spine 0, offset 0 when collected) with theta_ref and z_x together, where the
-    character of each method is easiest to see.
+    Left and middle: all body states one after another (named along the top; dotted lines
+    between them); a red tick marks a fall, after which the robot was stood up again (the
+    line breaks there). Right: one body state (spine 0, offset 0) with theta_ref and z_x
+    together, where the character of each method is easiest to see.
     """
     n = len(datasets)
-    fig, axes = plt.subplots(n, 3, figsize=(16, 2.5 * n + 0.6), squeeze=False,
-                             gridspec_kw={"width_ratios": [2.2, 2.2, 1.4]})
+    fig, axes = plt.subplots(n, 3, figsize=(16, 2.5 * n + 1.4), squeeze=False,
+                             gridspec_kw={"width_ratios": [2.2, 2.2, 1.4]}, layout="constrained")
     for row, (method, ds) in enumerate(datasets.items()):
         label = f"{METHOD_LABELS.get(method, method)} Collection"
         t = np.arange(len(ds.u)) * control_period_s
         boundaries = np.flatnonzero(np.diff(ds.state_index)) + 1
         falls = np.flatnonzero((np.diff(ds.segment) != 0) & (np.diff(ds.state_index) == 0)) + 1
+        breaks = np.flatnonzero(np.diff(ds.segment) != 0) + 1  # resets and new body states: no line across
         theta_deg, zx_cm = np.degrees(ds.u[:, 0]), ds.s[:, 0] * 100
-        for col, (y, ylabel, color) in enumerate([(theta_deg, r"$\theta^{ref}$ [deg]", "C0"), (zx_cm, r"$z_x$ [cm]", "C1")]):
+        for col, (y, ylabel, color) in enumerate([(theta_deg, r"$\theta^{ref}$ [deg]", "C0"),
+                                                  (zx_cm, r"$z_x$ [cm]", "C1")]):
             ax = axes[row, col]
-            ax.plot(t, y, lw=0.5, color=color)
+            ax.plot(np.insert(t, breaks, np.nan), np.insert(y, breaks, np.nan), lw=0.5, color=color)
             for b in boundaries:
                 ax.axvline(b * control_period_s, color="0.6", ls=":", lw=0.8)
-            if len(falls):
-                ax.plot(falls * control_period_s, np.full(len(falls), np.nanmax(y)), "|", color="red", ms=8,
-                        label=f"falls ({len(falls)})")
-                ax.legend(loc="upper right", fontsize=8)
+            low, high = np.nanmin(y), np.nanmax(y)
+            span = high - low
+            ax.set_ylim(low - 0.05 * span, high + 0.2 * span)  # room above the data for the fall ticks
+            ax.plot(falls * control_period_s, np.full(len(falls), high + 0.12 * span), "|", color="red", ms=7)
             ax.set_ylabel(ylabel)
-            ax.set_title(label, fontsize=10, loc="left")
+            ax.set_title(f"{label}: {len(falls)} falls", fontsize=10, loc="left")
             ax.grid(alpha=0.3)
+            if row == 0:
+                edges = np.concatenate([[0], boundaries, [len(t)]]) * control_period_s
+                top = ax.secondary_xaxis("top")
+                top.set_xticks((edges[:-1] + edges[1:]) / 2,
+                               [f"{b.spine_pitch_deg:+g}°\n{b.ankle_offset_deg:+g}°" for b in ds.body_states],
+                               fontsize=6)
+                top.tick_params(length=0)
+                top.set_xlabel("body state: spine pitch / ankle offset", fontsize=8)
             if row == n - 1:
                 ax.set_xlabel(f"time [s] ({len(ds.body_states)} body states one after another)")
         k = next((i for i, b in enumerate(ds.body_states) if b.spine_pitch_deg == 0 and b.ankle_offset_deg == 0), 0)
         idx = np.flatnonzero(ds.state_index == k)
         tk = (idx - idx[0]) * control_period_s
+        cut = np.flatnonzero(np.diff(ds.segment[idx]) != 0) + 1
         ax = axes[row, 2]
-        ax.plot(tk, theta_deg[idx], lw=0.8, color="C0")
+        ax.plot(np.insert(tk, cut, np.nan), np.insert(theta_deg[idx], cut, np.nan), lw=0.8, color="C0")
         ax.set_ylabel(r"$\theta^{ref}$ [deg]", color="C0")
         twin = ax.twinx()
-        twin.plot(tk, zx_cm[idx], lw=0.8, color="C1", alpha=0.8)
+        twin.plot(np.insert(tk, cut, np.nan), np.insert(zx_cm[idx], cut, np.nan), lw=0.8, color="C1", alpha=0.8)
         twin.set_ylabel(r"$z_x$ [cm]", color="C1")
-        ax.set_title(f"{label}, {ds.body_states[k].name}", fontsize=9, loc="left")
+        ax.set_title(f"{label}, {ds.body_states[k].label}", fontsize=9, loc="left")
         ax.grid(alpha=0.3)
         if row == n - 1:
             ax.set_xlabel("time [s]")
-    fig.tight_layout()
+    handles = [plt.Line2D([], [], color="red", marker="|", ls="none", ms=8),
+               plt.Line2D([], [], color="0.6", ls=":")]
+    fig.legend(handles, ["a fall (the robot is stood up again; the line breaks)", "next body state"],
+               loc="outside lower center", ncols=2, fontsize=8, frameon=False)
     return fig
 
 
@@ -126,6 +140,10 @@ def plot_pb_maps(maps: dict, pb_metrics: dict, seed: int = 0, trajectories: dict
             ax.plot(t[:, 0], t[:, 1], "-", color=color, lw=1.4, zorder=4, label=f"online at {label}")
             ax.plot(t[0, 0], t[0, 1], "o", color=color, mfc="white", zorder=5)
             ax.plot(t[-1, 0], t[-1, 1], "*", color=color, ms=12, mec="k", zorder=5)
+        ax.plot([], [], " ", label="(a, b): trained p of spine a°, offset b°")
+        if trajectories and trajectories.get(method):
+            ax.plot([], [], "o", color="0.4", mfc="white", ls="none", label="online p: start")
+            ax.plot([], [], "*", color="0.4", mec="k", ms=10, ls="none", label="online p: end")
         ax.plot([], [], color="0.55", lw=1.0, ls="-", label="grid: spine changes")
         ax.plot([], [], color="0.55", lw=1.0, ls="--", label="grid: offset changes")
         m = pb_metrics.get(method, {})
@@ -143,46 +161,59 @@ def plot_pb_maps(maps: dict, pb_metrics: dict, seed: int = 0, trajectories: dict
 
 
 def plot_push_comparison(records: dict, metrics: dict, control_period_s: float, show_tension: bool = False,
-                         max_columns: int = 4):
+                         show_command: bool = False, max_columns: int = 4):
     """Figs. "sim-control1/2/3": z_x (offset removed) after the push, one panel per controller.
 
-    Every trial is one thin line; the title gives E_z (mean ± std over trials) and falls.
-    With ``show_tension`` a panel under each draws ||f_t - f_(t-1)||_2 and gives E_f.
+    Every trial is one thin line with a dot per control step (the controller acts only at
+    the dots); the title gives E_z (mean ± std over trials) and falls. With ``show_command``
+    a panel under each draws the command theta^ref; with ``show_tension`` one draws
+    ||f_t - f_(t-1)||_2 and gives E_f.
     """
     import math
 
     n = len(records)
     cols = min(n, max_columns)
-    block = 2 if show_tension else 1
+    extra = [kind for kind, on in (("command", show_command), ("tension", show_tension)) if on]
+    block = 1 + len(extra)
     rows = math.ceil(n / cols) * block
-    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols + 0.4, 2.7 * rows + 0.3), squeeze=False,
+    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols + 0.4, 2.5 * rows + 0.7), squeeze=False,
                              sharex=True, layout="constrained")
     used = set()
+    line = {"lw": 0.9, "alpha": 0.8, "marker": "o", "ms": 2.0}
+    trials = 0
     for k, (name, (desc, rec)) in enumerate(records.items()):
         row, col = (k // cols) * block, k % cols
         t = np.arange(rec.s.shape[1]) * control_period_s
         m = metrics[name]
         ax = axes[row, col]
         used.add((row, col))
+        trials = max(trials, rec.s.shape[0])
         for i in range(rec.s.shape[0]):
-            ax.plot(t, (rec.s[i, :, 0] - rec.z_offset[i, 0]) * 100, lw=0.9, alpha=0.8, color=f"C{i}")
+            ax.plot(t, (rec.s[i, :, 0] - rec.z_offset[i, 0]) * 100, color=f"C{i}", **line)
         ax.axhline(0, color="0.5", lw=0.6)
         falls = f", {m['falls']} fell" if m["falls"] else ""
-        ax.set_title(f"{desc}\n$E_z$ = {m['E_z']:.3f} ± {m['E_z_std']:.3f}{falls}", fontsize=8)
+        ax.set_title(f"{desc}\n$E_z$ = {m['E_z']:.3f} ± {m['E_z_std']:.3f} m{falls}", fontsize=8)
         ax.grid(alpha=0.3)
         ax.set_ylim(-12, 12)
         if col == 0:
             ax.set_ylabel(r"$z_x - z_x^{offset}$ [cm]")
-        if show_tension:
-            ax = axes[row + 1, col]
-            used.add((row + 1, col))
-            df = np.linalg.norm(np.diff(rec.s[:, :, TENSION], axis=1), axis=2)
-            for i in range(df.shape[0]):
-                ax.plot(t[1:], df[i], lw=0.9, alpha=0.8, color=f"C{i}")
-            ax.set_title(f"$E_f$ = {m['E_f']:.1f} N", fontsize=8)
+        for j, kind in enumerate(extra, start=1):
+            ax = axes[row + j, col]
+            used.add((row + j, col))
+            if kind == "command":
+                for i in range(rec.u.shape[0]):
+                    ax.plot(t[:-1], rec.u[i] * 1e3, color=f"C{i}", **line)
+                ax.axhline(0, color="0.5", lw=0.6)
+                if col == 0:
+                    ax.set_ylabel(r"$\theta^{ref}$ [mrad]")
+            else:
+                df = np.linalg.norm(np.diff(rec.s[:, :, TENSION], axis=1), axis=2)
+                for i in range(df.shape[0]):
+                    ax.plot(t[1:], df[i], color=f"C{i}", **line)
+                ax.set_title(f"$E_f$ = {m['E_f']:.1f} N", fontsize=8)
+                if col == 0:
+                    ax.set_ylabel(r"$\|f_t - f_{t-1}\|_2$ [N]")
             ax.grid(alpha=0.3)
-            if col == 0:
-                ax.set_ylabel(r"$\|f_t - f_{t-1}\|_2$ [N]")
     for r in range(rows):
         for c in range(cols):
             if (r, c) not in used:
@@ -190,6 +221,9 @@ def plot_push_comparison(records: dict, metrics: dict, control_period_s: float, 
             elif r == rows - 1 or (r + 1, c) not in used:
                 axes[r, c].set_xlabel("time after push start [s]")
                 axes[r, c].tick_params(labelbottom=True)
+    handles = [plt.Line2D([], [], color=f"C{i}", **line) for i in range(trials)]
+    fig.legend(handles, [f"trial {i + 1}" for i in range(trials)], loc="outside lower center", ncols=trials,
+               fontsize=8, frameon=False)
     return fig
 
 
@@ -220,6 +254,8 @@ def plot_shoe_pb_map(pb: np.ndarray, names: list[str], paths: dict, seed: int = 
         ax.plot(t[:, 0], t[:, 1], "-", color=color, lw=1.5, zorder=4, label=f"online at {test}")
         ax.plot(t[0, 0], t[0, 1], "o", color=color, mfc="white", zorder=5)
         ax.plot(t[-1, 0], t[-1, 1], "*", color=color, ms=13, mec="k", zorder=5)
+    ax.plot([], [], "o", color="0.4", mfc="white", ls="none", label="online p: start")
+    ax.plot([], [], "*", color="0.4", mec="k", ms=11, ls="none", label="online p: end")
     ev = proj.explained_variance_ratio
     ax.set_xlabel(f"PC1 ({ev[0] * 100:.0f} %)")
     ax.set_ylabel(f"PC2 ({ev[1] * 100:.0f} %)" if len(ev) > 1 else "PC2")

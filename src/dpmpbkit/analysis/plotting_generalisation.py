@@ -14,14 +14,6 @@ CONTROLLER_LABELS = {"pd_tuned": "tuned PD", "online": "DPMPB, p online in the s
                      "nearest": "DPMPB, p of the nearest trained state"}
 
 
-def _edges(values) -> np.ndarray:
-    v = np.asarray(values, dtype=float)
-    if len(v) == 1:
-        return np.array([v[0] - 1, v[0] + 1])
-    mid = (v[1:] + v[:-1]) / 2
-    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
-
-
 def _label(run: str) -> str:
     if run in CONTROLLER_LABELS:
         return CONTROLLER_LABELS[run]
@@ -41,7 +33,13 @@ def plot_generalisation(result):
                              layout="constrained")
     norm = TwoSlopeNorm(vmin=-2.0, vcenter=0.0, vmax=2.0)
     index = {(s["spine_deg"], s["offset_deg"]): s for s in result.states}
-    xe, ye = _edges(offsets), _edges(spines)
+    # cells equally wide whatever the spacing of the grid values (no crowded ticks); a state
+    # between grid values is drawn where it lies between their cells
+    xe, ye = np.arange(len(offsets) + 1) - 0.5, np.arange(len(spines) + 1) - 0.5
+
+    def at(values, grid):
+        return np.interp(values, grid, np.arange(len(grid)))
+
     mesh = None
     for k, run in enumerate(runs):
         ax = axes[k // cols, k % cols]
@@ -51,7 +49,7 @@ def plot_generalisation(result):
             for j, off in enumerate(offsets):
                 m = index[(sp, off)]["runs"][run]
                 text = f"{ratio[i, j]:.2f}" + (f"\n×{m['falls']}" if m["falls"] else "")
-                ax.text(off, sp, text, ha="center", va="center", fontsize=6.5,
+                ax.text(j, i, text, ha="center", va="center", fontsize=6.5,
                         color="white" if abs(np.log2(ratio[i, j])) > 1.2 else "black")
         design = run.rpartition("_")[0]
         trained = np.asarray(result.trained_states.get(design, []), dtype=float).reshape(-1, 2)
@@ -62,7 +60,8 @@ def plot_generalisation(result):
                 ax.add_patch(Rectangle((xe[j], ye[i]), xe[j + 1] - xe[j], ye[i + 1] - ye[i], fill=False, lw=2.0,
                                        ec="k"))
         else:
-            ax.plot(trained[:, 1], trained[:, 0], "o", ms=5, mfc="gold", mec="k", label="trained states")
+            ax.plot(at(trained[:, 1], offsets), at(trained[:, 0], spines), "o", ms=5, mfc="gold", mec="k",
+                    label="trained states")
             ax.legend(loc="lower right", fontsize=6)
         s = result.summary[run]
         ax.set_title(f"{_label(run)}\nmean {s['mean_ratio']:.2f}, worst {s['worst_ratio']:.2f}, falls {s['falls']}, "
@@ -70,8 +69,8 @@ def plot_generalisation(result):
                      fontsize=8)
         ax.set_xlabel(r"ankle offset $\theta^{offset}_{a-p}$ [deg]")
         ax.set_ylabel(r"spine pitch $\theta_{s-p}$ [deg]")
-        ax.set_xticks(offsets)
-        ax.set_yticks(spines)
+        ax.set_xticks(range(len(offsets)), [f"{v:g}" for v in offsets])
+        ax.set_yticks(range(len(spines)), [f"{v:g}" for v in spines])
     for k in range(len(runs), rows * cols):
         axes[k // cols, k % cols].set_visible(False)
     cbar = fig.colorbar(mesh, ax=axes.ravel().tolist(), shrink=0.8)

@@ -62,17 +62,19 @@ def controllers(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], col
     pushed and what was derived on the way (tuned PD gains, the wrong PBs of E6)."""
     period = robot.control_period_s
     body = BodyState(push.body_state_deg[0], push.body_state_deg[1], 0.0, collect.shoe)
-    runs = {"none": ("None (theta_ref held)", HoldController)}
+    runs = {"none": (r"None ($\theta^{ref}$ held at 0)", HoldController)}
     for name, (kp, kd) in (("pd1", push.pd1), ("pd2", push.pd2)):
-        runs[name] = (f"PD K_P={kp:g}, K_D={kd:g}", lambda kp=kp, kd=kd: PDController(kp, kd, period))
+        runs[name] = (f"{name.upper()}: $K_P$ = {kp:g} rad/m, $K_D$ = {kd:g} rad s/m",
+                      lambda kp=kp, kd=kd: PDController(kp, kd, period))
     tuned = tune_pd(robot, shoes, push, body, stream_seed(seed, "pd_tuning"), progress=progress)
-    runs["pd_tuned"] = (f"tuned PD K_P={tuned['kp']:g}, K_D={tuned['kd']:g}",
+    runs["pd_tuned"] = (f"tuned PD (ours): $K_P$ = {tuned['kp']:g} rad/m, $K_D$ = {tuned['kd']:g} rad s/m",
                         lambda: PDController(tuned["kp"], tuned["kd"], period))
     derived = {"pd_tuned": tuned, "wrong_pb": {}}
     trained = {m: TrainedModel.load(Path(model_dir) / f"{m}.pt") for m in {*collect.methods, "proposed"}}
     for method in collect.methods:
         t = trained[method]
-        runs[method] = (f"{method} model, p of {tuple(push.body_state_deg)}",
+        runs[method] = (f"{method.capitalize()} model, trained p of ({push.body_state_deg[0]:g}°, "
+                        f"{push.body_state_deg[1]:g}°)",
                         dpmpb_controller_factory(t.model, t.pb_of(push.body_state_deg), control))
     proposed = trained["proposed"]
     for i, (spine, offset) in enumerate(push.wrong_pb_states_deg):
@@ -82,12 +84,13 @@ def controllers(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], col
                                   shoes, collect)
         name = wrong_pb_run(spine, offset)
         derived["wrong_pb"][name] = path[-1].tolist()
-        runs[name] = (f"proposed model, online p of ({spine:g}, {offset:g})",
+        runs[name] = (f"Proposed model, wrong p: online p of ({spine:g}°, {offset:g}°)",
                       dpmpb_controller_factory(proposed.model, path[-1], control))
     p0 = proposed.pb_of(push.body_state_deg)
     for c_f, c_u in push.cost_variants:
         variant = dataclasses.replace(control, c_f=c_f, c_u=c_u)
-        runs[cost_variant_run(c_f, c_u)] = (f"proposed, C_f={c_f:g}, C_l={variant.c_l:g}, C_u={c_u:g}",
+        runs[cost_variant_run(c_f, c_u)] = (f"Proposed, loss weights $C_f$ = {c_f:g}, $C_l$ = {variant.c_l:g}, "
+                                            f"$C_u$ = {c_u:g}",
                                             dpmpb_controller_factory(proposed.model, p0, variant))
     return body, runs, derived
 
@@ -116,7 +119,8 @@ def figures(result: PushResult) -> dict:
     from ..analysis.plotting import plot_push_comparison
 
     return {FIGURES[key]: plot_push_comparison({n: result.records[n] for n in names}, result.metrics,
-                                               result.control_period_s, show_tension=(key == "E7"))
+                                               result.control_period_s, show_tension=(key == "E7"),
+                                               show_command=(key == "E7"))
             for key, names in result.groups.items()}
 
 

@@ -75,15 +75,15 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
         body = shoe_body_state(e, shoes, state)
         weights = dataclasses.replace(control, c_f=c_f, c_l=c_l, c_u=c_u)
         trial_seed = stream_seed(seed, "shoes_push", i)
-        runs = {"none": ("None", HoldController),
-                "proposed": (f"Proposed, trained p, C=({c_f:g}, {c_l:g}, {c_u:g})",
+        runs = {"none": (r"None ($\theta^{ref}$ held at 0)", HoldController),
+                "proposed": (f"Proposed, trained p; $C_f$ = {c_f:g}, $C_l$ = {c_l:g}, $C_u$ = {c_u:g}",
                              dpmpb_controller_factory(model, pb[names.index(state)], weights))}
         key = shoe_state_key(state)
         push_rows[key] = {"force_n": force}
         for run_name, (desc, factory) in runs.items():
             rec = push_test(robot, shoes, push, body, factory, force, push.trials, push.steps, trial_seed)
             push_rows[key][run_name] = push_metrics(rec, TENSION)
-            records[f"{key}_{run_name}"] = (f"{state}, {force:g} N: {desc}", rec)
+            records[f"{key}_{run_name}"] = (f"emulated {state}, {force:g} N push\n{desc}", rec)
     metrics["pushes"] = push_rows
     return ShoeResult(metrics, pb, names, paths, records, seed, robot.control_period_s)
 

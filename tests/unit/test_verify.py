@@ -1,0 +1,62 @@
+"""The reproduction check finds every moved number, moved figure and changed verdict."""
+
+import json
+import shutil
+import subprocess
+
+import pytest
+
+from conftest import ROOT
+from dpmpbkit.verify import verify
+
+WRONG = [(-5.0, -0.5), (5.0, 0.5)]
+
+
+@pytest.fixture
+def repo(tmp_path):
+    """A git repository holding a copy of the committed metrics and figures."""
+    for folder in ("metrics", "figures"):
+        shutil.copytree(ROOT / folder, tmp_path / folder)
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(git + ["init", "-q"], cwd=tmp_path, check=True)
+    subprocess.run(git + ["add", "-A"], cwd=tmp_path, check=True)
+    subprocess.run(git + ["commit", "-qm", "results"], cwd=tmp_path, check=True)
+    return tmp_path
+
+
+def _edit(repo, name, change):
+    path = repo / "metrics" / f"{name}.json"
+    data = json.loads(path.read_text())
+    change(data)
+    path.write_text(json.dumps(data, indent=2, sort_keys=True) + "\n")
+
+
+def test_an_unchanged_tree_passes_with_every_value_equal(repo):
+    report = verify(repo, "HEAD", WRONG)
+    assert report.files_compared >= 8 and report.numbers_compared > 1000
+    assert not report.changes and not report.figures_moved and report.ok(0.0)
+
+
+def test_small_moves_pass_within_the_tolerance_and_large_ones_fail(repo):
+    _edit(repo, "control", lambda d: d["proposed"].update(E_z=d["proposed"]["E_z"] * 1.01))
+    report = verify(repo, "HEAD", WRONG)
+    assert [c.where for c in report.changes] == ["control.json.proposed.E_z"]
+    assert report.ok(0.05) and not report.ok(0.0)
+    _edit(repo, "control", lambda d: d["none"].update(E_z=d["none"]["E_z"] * 2))
+    assert not verify(repo, "HEAD", WRONG).ok(0.05)
+
+
+def test_a_changed_claim_verdict_fails_whatever_the_tolerance(repo):
+    # C4: E_z(Proposed) clearly below None; make Proposed worse than None
+    _edit(repo, "control", lambda d: d["proposed"].update(E_z=d["none"]["E_z"] * 1.5))
+    report = verify(repo, "HEAD", WRONG)
+    assert any(claim == "C4" for claim, _, _ in report.verdicts_changed)
+    assert not report.ok(10.0)
+
+
+def test_moved_figures_and_missing_files_are_named(repo):
+    (repo / "figures/sim_pb.png").write_bytes(b"not the figure")
+    (repo / "metrics/pb.json").unlink()
+    report = verify(repo, "HEAD", WRONG)
+    assert report.figures_moved == ["figures/sim_pb.png"]
+    assert report.missing == ["metrics/pb.json"] and not report.ok(1.0)
