@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from .analysis.claims import evaluate_claims, render_markdown
+from .analysis.claims import evaluate_claims, render_markdown, render_per_seed
 from .io import write_json, write_text
 
 METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation")
@@ -123,6 +123,8 @@ def write_claims(runs: dict[int, dict], wrong_pb_states_deg, table_path: str | P
     ``wrong_pb_states_deg`` are E6's states (params.yaml's push.wrong_pb_states_deg)."""
     seeds = sorted(runs)
     text = render_markdown(evaluate_claims([runs[s] for s in seeds], wrong_pb_states_deg), seeds)
+    if len(seeds) > 1:
+        text += "\n" + render_per_seed([runs[s] for s in seeds], seeds, wrong_pb_states_deg)
     write_text(table_path, text)
     if readme is not None and Path(readme).exists():
         body = Path(readme).read_text()

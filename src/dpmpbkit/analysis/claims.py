@@ -234,3 +234,31 @@ def render_markdown(rows: list[ClaimRow], seeds: list[int]) -> str:
     for r in rows:
         lines.append(f"| {r.claim} | {r.paper} | {r.ours} | {r.verdict} |")
     return head + "\n".join(lines) + "\n"
+
+
+def per_seed_rows(runs: list[dict], wrong_pb_states_deg) -> list[tuple[str, list]]:
+    """The headline numbers of each seed's run, (label, one value per seed), for the table
+    under the claims (missing values are None)."""
+    rows = [(f"E_z [m], {label}", [_get(r, f"control/{name}/E_z") for r in runs])
+            for label, name in (("None", "none"), ("Proposed", "proposed"), ("Gradual", "gradual"),
+                                ("Random", "random"), ("tuned PD", "pd_tuned"),
+                                *((f"wrong p from ({s:g}, {o:g})", wrong_pb_run(s, o)) for s, o in wrong_pb_states_deg))]
+    rows += [(f"Procrustes disparity, {m}", [_get(r, f"pb/{m}/procrustes_disparity") for r in runs])
+             for m in ("random", "gradual", "proposed")]
+    designs = sorted({k[: -len("_online")] for r in runs for k in (_get(r, "generalisation/summary") or {})
+                      if k.endswith("_online")}, key=lambda d: (d != "paper", d != "ours", d))
+    for d in designs:
+        for key, label in (("mean_ratio", "mean E_z/E_z(None)"), ("falls", "falls"),
+                           ("states_worse_than_none", "states clearly worse than None")):
+            rows.append((f"E9 {d} design, online p: {label}",
+                         [_get(r, f"generalisation/summary/{d}_online/{key}") for r in runs]))
+    return rows
+
+
+def render_per_seed(runs: list[dict], seeds: list[int], wrong_pb_states_deg) -> str:
+    """The per-seed numbers as Markdown (generated from the metric files, never typed)."""
+    lines = ["| per seed | " + " | ".join(f"seed {s}" for s in seeds) + " |", "|---|" + "---|" * len(seeds)]
+    for label, values in per_seed_rows(runs, wrong_pb_states_deg):
+        cells = ["n/a" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v)) for v in values]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

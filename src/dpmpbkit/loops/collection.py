@@ -22,7 +22,7 @@ def collect(method: str, body_states: list[BodyState], robot: RobotParams, shoes
             collect_params: CollectParams, seed: int, method_key: int, progress: bool = True) -> Dataset:
     """Collect ``steps_per_state`` samples in each body state with the policy ``method``;
     ``method_key`` names the seed stream (:func:`dpmpbkit.seeding.collection_key`)."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     steps = collect_params.steps_per_state
     n = steps * len(body_states)

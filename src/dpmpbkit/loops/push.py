@@ -75,7 +75,7 @@ def push_test(
     """Run ``trials`` push trials on ``body`` with controllers from ``make_controller()``
     (see :class:`dpmpbkit.control.Controller`); ``push`` gives the standing steps, the push
     phase range and, unless given here, the duration and the link pushed."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     duration_s = push.duration_s if duration_s is None else duration_s
     link = push.link if link is None else link

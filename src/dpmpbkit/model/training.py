@@ -45,7 +45,7 @@ def train_dpmpb(
     progress: bool = True,
 ) -> TrainResult:
     """Train a DPMPB on ``data``; with ``learn_pb=False`` every p stays 0 (the no-PB baseline)."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     torch.manual_seed(seed)
     gen = torch.Generator().manual_seed(seed)

@@ -30,7 +30,7 @@ class OnlineResult:
 def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams, online: OnlineParams,
         model_dir: str | Path, progress: bool = True) -> OnlineResult:
     """Adapt p online at every state of ``online.test_states_deg`` with every method's model."""
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     tests = [tuple(t) for t in online.test_states_deg]
     metrics, maps, trajectories, paths = {}, {}, {}, {}

@@ -41,7 +41,7 @@ def tune_pd(robot: RobotParams, shoes: dict[str, ShoeParams], push: PushParams, 
 
     Returns the best gains (fewest falls, then lowest mean E_z) and the table of every pair.
     """
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     period = robot.control_period_s
     table = []
@@ -99,7 +99,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
         control: ControlParams, push: PushParams, model_dir: str | Path, progress: bool = True) -> PushResult:
     """Every controller of E5-E7 on the same seeded push trials."""
     import torch
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     torch.set_num_threads(1)
     body, runs, derived = controllers(seed, robot, shoes, collect, online, control, push, model_dir, progress)

@@ -37,7 +37,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
         progress: bool = True) -> ShoeResult:
     import torch
     from sklearn.metrics import silhouette_score
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     torch.set_num_threads(1)
     e = shoe_experiment

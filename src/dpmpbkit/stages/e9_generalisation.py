@@ -152,7 +152,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     """E9 over the grid of ``generalisation``, with the tuned PD of E5 (metrics/control_setup.json)."""
     import multiprocessing
 
-    from tqdm.auto import tqdm
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     g = generalisation
     tuned = read_json(control_setup_path)["pd_tuned"]
