@@ -414,3 +414,36 @@ stages:
     metrics:
       - metrics/summary.json:
           cache: false
+
+  render:                             # ours: clips of E5's first trial, None and DPMPB
+    cmd: ${nb} notebooks/09_render.ipynb outputs/notebooks/09_render.ipynb
+    deps:
+      - notebooks/09_render.ipynb
+      - tools/run_notebook.sh
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/model
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/render_clips.py
+      - data/models/proposed.pt
+    params:
+      - seed
+      - robot
+      - shoes.${collect.shoe}
+      - collect.shoe
+      - control
+      - push
+      - render
+    outs:
+      - outputs/notebooks/09_render.ipynb
+      - figures/push_none.gif:
+          cache: false
+      - figures/push_dpmpb.gif:
+          cache: false

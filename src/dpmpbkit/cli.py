@@ -134,32 +134,76 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
 def _cmd_push(args) -> int:
     from .analysis.metrics import push_metrics
     from .loops import push_test
-    from .robot import LINKS, TENSION, BodyState, check_body_state
+    from .robot import TENSION
+
+    p, body, factory, info = _push_setup(args)
+    push = p.push
+    record = push_test(p.robot, p.shoes, push, body, factory, push.force_n, push.trials, push.steps, p.seed,
+                       duration_s=push.duration_s, link=push.link, progress=not args.quiet)
+    if args.out:
+        record.save(args.out)
+    print(json.dumps({**push_metrics(record, TENSION), **info, "body_state": body.name, "force_n": push.force_n,
+                      "duration_s": push.duration_s, "link": push.link, "trials": push.trials, "steps": push.steps,
+                      "seed": p.seed}, indent=1))
+    return 0
+
+
+def _push_setup(args):
+    """The params, body state, push and controller of a push/render command line, checked."""
+    from .robot import LINKS, BodyState, check_body_state
 
     if args.shoe is not None:
         shoes = load_params(args.params).shoes
         if args.shoe not in shoes:
             raise ConfigError(f"--shoe {args.shoe}: unknown shoe (params.yaml's shoes are {', '.join(shoes)})")
     p = _params(args)
-    push, control = p.push, p.control
-    force, duration, link, trials, steps, seed = (push.force_n, push.duration_s, push.link, push.trials, push.steps,
-                                                  p.seed)
-    if link not in LINKS:
-        raise ValueError(f"--link {link}: no such link (the robot's links are {', '.join(LINKS)})")
+    if p.push.link not in LINKS:
+        raise ValueError(f"--link {p.push.link}: no such link (the robot's links are {', '.join(LINKS)})")
     check_body_state(args.spine, args.offset, args.elbow)
     if args.controller == "dpmpb":
         _existing(args.model, "model file")
     _writable(args.out, "--out")
     body = BodyState(args.spine, args.offset, args.elbow, p.collect.shoe)
     factory, info = controller_factory(p, args.controller, body, args.kp, args.kd, args.model, args.pb_state,
-                                       args.pb_online, control, seed=seed)
-    record = push_test(p.robot, p.shoes, push, body, factory, force, trials, steps, seed, duration_s=duration,
-                       link=link, progress=not args.quiet)
-    if args.out:
-        record.save(args.out)
-    print(json.dumps({**push_metrics(record, TENSION), **info, "body_state": body.name, "force_n": force,
-                      "duration_s": duration, "link": link, "trials": trials, "steps": steps, "seed": seed},
-                     indent=1))
+                                       args.pb_online, p.control, seed=p.seed)
+    return p, body, factory, info
+
+
+def _cmd_render(args) -> int:
+    from .analysis.clips import compose_clip, gif_bytes
+    from .analysis.metrics import push_metrics
+    from .io import write_bytes
+    from .loops.render import film_push
+    from .robot import TENSION
+
+    if args.out is None or not args.out.endswith(".gif"):
+        raise ValueError(f"--out {args.out}: the clip is written as an animated GIF (name it *.gif)")
+    p, body, factory, info = _push_setup(args)
+    clip = film_push(p.robot, p.shoes, p.push, p.render, body, factory, p.push.force_n, p.push.steps, p.seed,
+                     link=p.push.link, duration_s=p.push.duration_s)
+    label = {"none": "None (theta_ref held at 0)", "pd": f"PD (K_P {args.kp:g}, K_D {args.kd:g})" if args.kp is not None
+             else "PD", "dpmpb": "DPMPB"}[args.controller] + f", {body.label}, {p.push.force_n:g} N"
+    write_bytes(args.out, gif_bytes(compose_clip(clip, label, p.robot.control_period_s), p.render.fps))
+    print(json.dumps({**push_metrics(clip.record, TENSION), **info, "body_state": body.name, "frames": len(clip.frames),
+                      "out": args.out}, indent=1))
+    return 0
+
+
+def _cmd_export_mjcf(args) -> int:
+    from .io import write_text
+    from .robot import BodyState, check_body_state
+    from .robot.export import body_state_mjcf
+
+    p = load_params(args.params)
+    shoe = args.shoe or p.collect.shoe
+    if shoe not in p.shoes:
+        raise ConfigError(f"--shoe {shoe}: unknown shoe (params.yaml's shoes are {', '.join(p.shoes)})")
+    check_body_state(args.spine, args.offset, args.elbow)
+    _writable(args.out, "--out")
+    body = BodyState(args.spine, args.offset, args.elbow, shoe)
+    write_text(args.out, body_state_mjcf(p.robot, p.shoes, body))
+    print(f"{args.out}: the robot in {body.label} (keyframe 'standing'); watch it with "
+          f"python -m mujoco.viewer --mjcf {args.out}")
     return 0
 
 
@@ -232,6 +276,7 @@ def _cmd_compile(args) -> int:
 
 
 COMMANDS = {"check-params": _cmd_check_params, "collect": _cmd_collect, "train": _cmd_train, "push": _cmd_push,
+            "render": _cmd_render, "export-mjcf": _cmd_export_mjcf,
             "claims": _cmd_claims, "verify": _cmd_verify, "bench": _cmd_bench, "compile": _cmd_compile}
 
 

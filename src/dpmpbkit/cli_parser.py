@@ -106,35 +106,57 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     shoes = ", ".join(p0.shoes) if p0 else "see params.yaml"
+
+    def push_options(p, trials: bool, out_help: str):
+        params_option(p)
+        p.add_argument("--spine", type=finite, default=0.0, help="spine pitch theta_s-p [deg]")
+        p.add_argument("--offset", type=finite, default=0.0, help="ankle calibration offset theta^offset_a-p [deg]")
+        p.add_argument("--elbow", type=finite, default=0.0, help="elbow pitch theta_e-p [deg]")
+        p.add_argument("--shoe", help=of(f"the shoe, one of {shoes}", ("collect.shoe", val(lambda q: q.collect.shoe))))
+        p.add_argument("--force", type=float, help=of("push force [N]", ("push.force_n", val(lambda q: q.push.force_n))))
+        p.add_argument("--duration", type=float,
+                       help=of("push duration [s]", ("push.duration_s", val(lambda q: q.push.duration_s))))
+        p.add_argument("--link", help=of(f"the link pushed, one of {', '.join(LINKS)}",
+                                         ("push.link", val(lambda q: q.push.link))))
+        p.add_argument("--controller", choices=["none", "pd", "dpmpb"], default="none",
+                       help="none: theta_ref held at 0; pd: PD on z_x; dpmpb: the learned balance controller")
+        p.add_argument("--kp", type=finite, help="pd: K_P [rad/m] (required with pd; E5 tuned: metrics/control_setup.json)")
+        p.add_argument("--kd", type=finite, help="pd: K_D [rad/(m/s)] (required with pd)")
+        p.add_argument("--model", help="dpmpb: a trained model file, e.g. data/models/proposed.pt")
+        p.add_argument("--pb-state", type=pair, metavar="SPINE,OFFSET", help="dpmpb: use the trained p of this state")
+        p.add_argument("--pb-online", action="store_true", help="dpmpb: adapt p online from 0 in this body state first")
+        p.add_argument("--c-f", type=float, help=of("dpmpb: loss weight C_f", ("control.c_f", val(lambda q: q.control.c_f))))
+        p.add_argument("--c-l", type=float, help=of("dpmpb: loss weight C_l", ("control.c_l", val(lambda q: q.control.c_l))))
+        p.add_argument("--c-u", type=float, help=of("dpmpb: loss weight C_u", ("control.c_u", val(lambda q: q.control.c_u))))
+        if trials:
+            p.add_argument("--trials", type=int, help=of("push trials", ("push.trials", val(lambda q: q.push.trials))))
+        p.add_argument("--steps", type=int,
+                       help=of("control steps after the push starts", ("push.steps", val(lambda q: q.push.steps))))
+        p.add_argument("--seed", type=int, help=of("seed of the trials", ("seed", val(lambda q: q.seed))))
+        p.add_argument("--out", required=not trials, help=out_help)
+        p.add_argument("--quiet", action="store_true", help="no progress bar")
+
     p = command("push", "a push test at any body state with any controller; prints the metrics (E_z, E_f, falls) as "
                 "JSON", "python -m dpmpbkit push --spine 2.5 --offset -1 --controller dpmpb "
                 "--model data/models/ours.pt --pb-online --trials 3")
+    push_options(p, True, "save the raw trajectories (.npz)")
+
+    p = command("render", "film one push trial (the first trial of push with the same options) as an animated GIF: "
+                "the push arrow, the ZMP in the support polygon, z_x and theta_ref strips, E_z",
+                "python -m dpmpbkit render --controller dpmpb --model data/models/proposed.pt --pb-state 0,0 "
+                "--out push.gif")
+    push_options(p, False, "the clip to write (.gif)")
+
+    p = command("export-mjcf", "write the robot in one body state as an MJCF file (the settled standing state as "
+                "keyframe 'standing'), for python -m mujoco.viewer --mjcf FILE",
+                "python -m dpmpbkit export-mjcf --spine 5 --offset -2 --shoe Soft-Pink --out robot.xml")
     params_option(p)
     p.add_argument("--spine", type=finite, default=0.0, help="spine pitch theta_s-p [deg]")
     p.add_argument("--offset", type=finite, default=0.0, help="ankle calibration offset theta^offset_a-p [deg]")
     p.add_argument("--elbow", type=finite, default=0.0, help="elbow pitch theta_e-p [deg]")
     p.add_argument("--shoe", help=of(f"the shoe, one of {shoes}", ("collect.shoe", val(lambda q: q.collect.shoe))))
-    p.add_argument("--force", type=float, help=of("push force [N]", ("push.force_n", val(lambda q: q.push.force_n))))
-    p.add_argument("--duration", type=float,
-                   help=of("push duration [s]", ("push.duration_s", val(lambda q: q.push.duration_s))))
-    p.add_argument("--link", help=of(f"the link pushed, one of {', '.join(LINKS)}",
-                                     ("push.link", val(lambda q: q.push.link))))
-    p.add_argument("--controller", choices=["none", "pd", "dpmpb"], default="none",
-                   help="none: theta_ref held at 0; pd: PD on z_x; dpmpb: the learned balance controller")
-    p.add_argument("--kp", type=finite, help="pd: K_P [rad/m] (required with pd; E5 tuned: metrics/control_setup.json)")
-    p.add_argument("--kd", type=finite, help="pd: K_D [rad/(m/s)] (required with pd)")
-    p.add_argument("--model", help="dpmpb: a trained model file, e.g. data/models/proposed.pt")
-    p.add_argument("--pb-state", type=pair, metavar="SPINE,OFFSET", help="dpmpb: use the trained p of this state")
-    p.add_argument("--pb-online", action="store_true", help="dpmpb: adapt p online from 0 in this body state first")
-    p.add_argument("--c-f", type=float, help=of("dpmpb: loss weight C_f", ("control.c_f", val(lambda q: q.control.c_f))))
-    p.add_argument("--c-l", type=float, help=of("dpmpb: loss weight C_l", ("control.c_l", val(lambda q: q.control.c_l))))
-    p.add_argument("--c-u", type=float, help=of("dpmpb: loss weight C_u", ("control.c_u", val(lambda q: q.control.c_u))))
-    p.add_argument("--trials", type=int, help=of("push trials", ("push.trials", val(lambda q: q.push.trials))))
-    p.add_argument("--steps", type=int,
-                   help=of("control steps after the push starts", ("push.steps", val(lambda q: q.push.steps))))
-    p.add_argument("--seed", type=int, help=of("seed of the trials", ("seed", val(lambda q: q.seed))))
-    p.add_argument("--out", help="save the raw trajectories (.npz)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--out", required=True, help="the MJCF file to write (.xml)")
+
 
     p = command("claims", "the claims table over seeds (DVC's experiment queue) into metrics/claims.md",
                 "python -m dpmpbkit claims --seeds 0 1 2 --jobs 2\n"

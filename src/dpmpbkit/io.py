@@ -18,6 +18,10 @@ class FileFormatError(ValueError):
     the message names the file and why."""
 
 
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+
 def _write_atomically(path: str | Path, write, binary: bool = False) -> None:
     """Call ``write(file)`` on a temporary file beside ``path``, then move it into place."""
     path = Path(path)
@@ -26,10 +30,16 @@ def _write_atomically(path: str | Path, write, binary: bool = False) -> None:
     try:
         with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
             write(fh)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it private; give it the mode a plain open() would
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+def write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically."""
+    _write_atomically(path, lambda fh: fh.write(data), binary=True)
 
 
 def write_text(path: str | Path, text: str) -> None:

@@ -26,6 +26,7 @@ SMALL = {
     "drawn_states": {"n_states": 2},
     "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 2.5], "trials": 1, "standing_steps": 4,
                        "online_repeats": 2, "workers": 2},
+    "render": {"width_px": 96, "height_px": 72, "fps": 5.0},
 }
 
 
@@ -67,6 +68,8 @@ def test_every_stage_writes_its_outputs(pipeline):
         assert (pipeline / f"data/models/{run}.pt").exists()
         assert (pipeline / f"metrics/curves/train_{run}.csv").read_text().startswith("epoch,train_mse")
     assert len(list((pipeline / "data/push").glob("*.npz"))) == 12
+    for clip in ("push_none", "push_dpmpb"):
+        assert (pipeline / f"figures/{clip}.gif").read_bytes()[:6] == b"GIF89a"
     assert len(list((pipeline / "data/push_shoes").glob("*.npz"))) == 4
 
 
@@ -113,7 +116,7 @@ def test_a_second_repro_has_nothing_to_do(pipeline):
 def test_every_executed_notebook_shows_its_figures(pipeline):
     """Figures are shown from the stage's result as PNG outputs, whatever matplotlib's backend."""
     executed = sorted((pipeline / "outputs/notebooks").glob("*.ipynb"))
-    assert len(executed) == 18
+    assert len(executed) == 19
     for nb in (n for n in executed if n.name != "08_summary.ipynb"):  # the summary is tables only
         doc = json.loads(nb.read_text())
         images = sum("image/png" in o.get("data", {}) for c in doc["cells"] for o in c.get("outputs", []))

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import push_with
+from dpmpbkit.robot.contact import contact_cop
 from dpmpbkit.robot import LENGTH, N_STATE, TENSION, ZMP, BodyState, Humanoid, mjcf as robot_model, sim_body_states
 
 FOOT_HALF_LENGTH = max(abs(x) for x in robot_model.PAD_X)
@@ -52,11 +53,11 @@ def test_chest_push_at_neutral_state_does_not_topple(params):
 def test_load_cell_zmp_matches_contact_centre_of_pressure(params):
     robot = Humanoid(params.robot, params.shoes, BodyState(0.0, 0.0, 0.0, params.collect.shoe), seed=0)
     robot.reset()
-    worst = np.abs(robot.zmp_true() - robot.contact_cop()).max()
+    worst = np.abs(robot.zmp_true() - contact_cop(robot)).max()
     robot.schedule_push(params.push.force_n, params.push.duration_s)
     for _ in range(40):  # every 10 physics steps over the push and after it
         robot.advance(10)
-        worst = max(worst, np.abs(robot.zmp_true() - robot.contact_cop()).max())
+        worst = max(worst, np.abs(robot.zmp_true() - contact_cop(robot)).max())
     assert worst < 1e-3
     # the load cells carry the whole weight
     weight = robot.model.body_subtreemass[robot._pelvis_id] * 9.81

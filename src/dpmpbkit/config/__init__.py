@@ -10,10 +10,11 @@ the code converts to SI at the point of use.
 
 from .loading import load_params, params_from_dict, read_params_dict
 from .sections import (COLLECTION_METHODS, CollectParams, ConfigError, ControlParams, DesignParams, DrawnStatesParams,
-                       GeneralisationParams, ModelParams, NoiseParams, OnlineParams, Params, PushParams, RobotParams,
+                       GeneralisationParams, ModelParams, NoiseParams, OnlineParams, Params, PushParams, RenderParams,
+                       RobotParams,
                        ShoeExperimentParams, ShoeParams, TrainParams, TrainRunParams)
 
 __all__ = ["load_params", "params_from_dict", "read_params_dict", "ConfigError", "COLLECTION_METHODS", "Params", "RobotParams",
            "NoiseParams", "ShoeParams", "CollectParams", "ModelParams", "TrainParams", "TrainRunParams",
            "OnlineParams", "ControlParams", "PushParams", "ShoeExperimentParams", "DrawnStatesParams", "DesignParams",
-           "GeneralisationParams"]
+           "GeneralisationParams", "RenderParams"]

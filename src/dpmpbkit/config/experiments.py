@@ -83,3 +83,24 @@ class TrainRunParams:
     def __post_init__(self):
         _check(self.method in COLLECTION_METHODS, "method", f"unknown method {self.method!r}; "
                f"choose from {COLLECTION_METHODS}")
+
+
+@dataclass(frozen=True)
+class RenderParams:
+    """The clips of a push trial (``render`` stage and command): picture size, frame rate,
+    how much to show before the push, and the camera."""
+
+    width_px: int
+    height_px: int  # of the 3-D picture; the strips of z_x and theta_ref go below it
+    fps: float
+    before_push_s: float  # shown before the push starts
+    camera_distance_m: float
+    camera_azimuth_deg: float  # 90: looking along +y, the push (+x) goes left to right
+    camera_elevation_deg: float
+
+    def __post_init__(self):
+        _check(16 <= self.width_px <= 1920 and 16 <= self.height_px <= 1080, "width_px",
+               "the picture must be 16 to 1920 x 1080 pixels")
+        _check(0 < self.fps <= 60, "fps", "must be in (0, 60]")
+        _check(self.before_push_s >= 0, "before_push_s", "must be >= 0")
+        _check(self.camera_distance_m > 0, "camera_distance_m", "must be > 0")

@@ -11,6 +11,9 @@ import yaml
 
 from .sections import ConfigError, Params
 
+# the project's params.yaml as installed with the package (src/dpmpbkit/params.yaml links to it)
+PACKAGED_PARAMS = Path(__file__).resolve().parents[1] / "params.yaml"
+
 
 def _convert(value, tp, key: str):
     """Turn a YAML value into type ``tp``, or raise ConfigError naming ``key``."""
@@ -101,6 +104,8 @@ def read_params_dict(path: str | Path = "params.yaml") -> dict:
     """The mapping in a params file as YAML reads it (not validated); a syntax error is a
     ConfigError ``<file>:<line>:<column>: <what the parser says>``."""
     path = Path(path)
+    if not path.exists() and path == Path("params.yaml") and PACKAGED_PARAMS.exists():
+        path = PACKAGED_PARAMS  # outside the project (an installed package): the study's own params.yaml
     if not path.exists():
         raise FileNotFoundError(f"params file {path} does not exist")
     try:

@@ -7,7 +7,8 @@ import dataclasses
 from dataclasses import dataclass
 
 from .base import COLLECTION_METHODS, ConfigError, _check  # noqa: F401 (ConfigError re-exported)
-from .experiments import (DesignParams, DrawnStatesParams, GeneralisationParams, ShoeExperimentParams,  # noqa: F401
+from .experiments import (DesignParams, DrawnStatesParams, GeneralisationParams, RenderParams,  # noqa: F401
+                          ShoeExperimentParams,
                           TrainRunParams)
 
 
@@ -265,6 +266,7 @@ class Params:
     train_runs: dict[str, TrainRunParams]
     drawn_states: DrawnStatesParams
     generalisation: GeneralisationParams
+    render: RenderParams
 
     def __post_init__(self):
         _check(self.seed >= 0, "seed", "must be >= 0")

@@ -4,7 +4,7 @@ None and PD baselines, and the data-collection policies. Imports config and robo
 controller reaches a model only through the model's own API (``rollout_engine()``,
 ``rollout``), never by importing it."""
 
-from .base import Controller, HoldController
+from .base import Controller, HoldController, check_controller
 from .gate import ValidityGate
 from .gradient import GradientBalanceController, dpmpb_controller_factory
 from .loss import learning_rates
@@ -12,6 +12,6 @@ from .pd import PDController
 from .policies import POLICIES, CollectionPolicy, GradualCollection, ProposedCollection, RandomCollection, make_policy
 from .reference import ReferenceGradientController
 
-__all__ = ["Controller", "HoldController", "GradientBalanceController", "ReferenceGradientController",
+__all__ = ["Controller", "HoldController", "check_controller", "GradientBalanceController", "ReferenceGradientController",
            "PDController", "ValidityGate", "dpmpb_controller_factory", "learning_rates", "CollectionPolicy", "RandomCollection",
            "GradualCollection", "ProposedCollection", "POLICIES", "make_policy"]

@@ -17,6 +17,7 @@ from typing import Callable
 import numpy as np
 
 from ..config import PushParams, RobotParams, ShoeParams
+from ..control import check_controller
 from ..io import read_npz, write_npz
 from ..robot import ZMP, BodyState, Humanoid
 from .driver import drive
@@ -71,10 +72,13 @@ def push_test(
     link: str | None = None,
     progress: bool = False,
     label: str = "push",
+    on_trial_start: Callable[[Humanoid, int], None] | None = None,
 ) -> PushRecord:
     """Run ``trials`` push trials on ``body`` with controllers from ``make_controller()``
     (see :class:`dpmpbkit.control.Controller`); ``push`` gives the standing steps, the push
-    phase range and, unless given here, the duration and the link pushed."""
+    phase range and, unless given here, the duration and the link pushed.
+    ``on_trial_start(humanoid, trial)`` sees each trial's robot before it is stood up (a
+    camera attaches there)."""
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     duration_s = push.duration_s if duration_s is None else duration_s
@@ -84,6 +88,8 @@ def push_test(
         seeds = np.random.SeedSequence([seed, trial]).spawn(2)
         humanoid = Humanoid(robot, shoes, body, seed=int(seeds[0].generate_state(1)[0]))
         delay = float(np.random.default_rng(seeds[1]).uniform(0.0, push.max_push_delay_s))
+        if on_trial_start is not None:
+            on_trial_start(humanoid, trial)
         obs = humanoid.reset()
         standing = []
         for _ in range(push.standing_steps):
@@ -95,6 +101,7 @@ def push_test(
                                    "(no controller acted yet): this body state cannot stand")
         z_ref = np.mean([s[ZMP] for s, _ in standing], axis=0)
         controller = make_controller()
+        check_controller(controller)
         controller.reset(z_ref)
         for s, u in standing:
             controller.record(s, u)

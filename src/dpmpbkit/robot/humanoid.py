@@ -67,17 +67,16 @@ class Humanoid:
         self.body_state = body_state
         self.shoe = shoes[body_state.shoe]
         self.seed = seed
-        self.model = mujoco.MjModel.from_xml_string(
-            mjcf.build_mjcf(
-                timestep_s=robot.timestep_s,
-                muscle_stiffness_n_per_m=robot.muscle_stiffness_n_per_m,
-                muscle_damping_ns_per_m=robot.muscle_damping_ns_per_m,
-                muscle_max_tension_n=robot.muscle_max_tension_n,
-                muscle_moment_arm_m=robot.muscle_moment_arm_m,
-                servo_stiffness_nm_per_rad=robot.servo_stiffness_nm_per_rad,
-                servo_damping_nms_per_rad=robot.servo_damping_nms_per_rad,
-            )
+        self.xml = mjcf.build_mjcf(  # the MJCF the model is compiled from (robot/export.py writes it out)
+            timestep_s=robot.timestep_s,
+            muscle_stiffness_n_per_m=robot.muscle_stiffness_n_per_m,
+            muscle_damping_ns_per_m=robot.muscle_damping_ns_per_m,
+            muscle_max_tension_n=robot.muscle_max_tension_n,
+            muscle_moment_arm_m=robot.muscle_moment_arm_m,
+            servo_stiffness_nm_per_rad=robot.servo_stiffness_nm_per_rad,
+            servo_damping_nms_per_rad=robot.servo_damping_nms_per_rad,
         )
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._chest_id = m.body("chest").id
@@ -91,7 +90,6 @@ class Humanoid:
         self._pad_geoms = np.array(
             [m.geom(n.replace("load_cell_", "pad_")).id for n in mjcf.LOAD_CELL_NAMES]
         )
-        self._floor_geom = m.geom("floor").id
         self._qadr = {
             n: m.jnt_qposadr[m.joint(n).id]
             for n in ("ankle_pitch_l", "ankle_pitch_r", "ankle_roll_l", "ankle_roll_r", "spine_pitch",
@@ -109,6 +107,25 @@ class Humanoid:
         self._push_body = self._chest_id
         self.push_steps_applied = 0
         self.diverged = False
+        # ``frame_hook()`` is called every ``frame_every_steps`` physics steps when set (a
+        # recorder of video frames); the physics is the same with or without it
+        self.frame_hook = None
+        self.frame_every_steps = 0
+        self._steps_to_frame = 0
+
+    def _mj_step(self, n: int) -> None:
+        """n physics steps, stopping for ``frame_hook`` on its schedule."""
+        if self.frame_hook is None or self.frame_every_steps <= 0:
+            mujoco.mj_step(self.model, self.data, nstep=n)
+            return
+        while n > 0:
+            if self._steps_to_frame <= 0:
+                self.frame_hook()
+                self._steps_to_frame = self.frame_every_steps
+            k = min(n, self._steps_to_frame)
+            mujoco.mj_step(self.model, self.data, nstep=k)
+            self._steps_to_frame -= k
+            n -= k
 
     # ------------------------------------------------------------------ body state
 
@@ -213,12 +230,12 @@ class Humanoid:
         while n > 0:
             if self._push_delay > 0:
                 k = min(n, self._push_delay)
-                mujoco.mj_step(self.model, self.data, nstep=k)
+                self._mj_step(k)
                 self._push_delay -= k
             elif self._push_remaining > 0:
                 k = min(n, self._push_remaining)
                 self.data.xfrc_applied[self._push_body, :3] = self._push_force
-                mujoco.mj_step(self.model, self.data, nstep=k)
+                self._mj_step(k)
                 self._push_remaining -= k
                 self.push_steps_applied += k
                 if self._push_remaining == 0:
@@ -226,7 +243,7 @@ class Humanoid:
                     self.data.xfrc_applied[self._push_body, :] = 0.0
             else:
                 k = n
-                mujoco.mj_step(self.model, self.data, nstep=k)
+                self._mj_step(k)
             n -= k
             self._check_health()
 
@@ -289,24 +306,6 @@ class Humanoid:
             return np.full(2, np.nan)
         xy = self.data.site_xpos[self._load_cell_site, :2]
         return forces @ xy / total
-
-    def contact_cop(self) -> np.ndarray:
-        """Centre of pressure from MuJoCo's own floor contact forces (for checking the load cells)."""
-        m, d = self.model, self.data
-        wrench = np.zeros(6)
-        total, moment = 0.0, np.zeros(2)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            if self._floor_geom not in (c.geom1, c.geom2):
-                continue
-            mujoco.mj_contactForce(m, d, i, wrench)
-            world = c.frame.reshape(3, 3).T @ wrench[:3]
-            fz = abs(world[2])
-            total += fz
-            moment += fz * c.pos[:2]
-        if total <= 1e-9:
-            return np.full(2, np.nan)
-        return moment / total
 
     def muscle_tension(self) -> np.ndarray:
         """f: the 12 muscle tensions (N), >= 0 (pull only), noise-free."""

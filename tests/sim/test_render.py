@@ -1,0 +1,51 @@
+"""Clips and exported MJCF: the overlays are in the pictures, the files load."""
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from conftest import PARAMS
+from dpmpbkit.analysis.clips import compose_clip, gif_bytes
+from dpmpbkit.control import HoldController
+from dpmpbkit.loops.render import film_push
+from dpmpbkit.robot import BodyState
+from dpmpbkit.robot.export import body_state_mjcf
+from dpmpbkit.robot.rendering import ARROW_RGBA
+
+SMALL = dataclasses.replace(PARAMS.render, width_px=160, height_px=120, fps=10.0)
+BODY = BodyState(0.0, 0.0, 0.0, "Hard-Bare")
+
+
+def _orange(frame: np.ndarray) -> int:
+    target = (ARROW_RGBA[:3] * 255).astype(int)
+    return int(np.sum(np.all(np.abs(frame.astype(int) - target) < 60, axis=2)))
+
+
+def test_a_filmed_push_shows_the_arrow_only_while_the_push_acts():
+    clip = film_push(PARAMS.robot, PARAMS.shoes, PARAMS.push, SMALL, BODY, HoldController, 30.0, 4, seed=1)
+    t = clip.frame_time_s
+    assert len(clip.frames) == len(t) and t[0] <= -SMALL.before_push_s + 0.1 and t[-1] > 0.6
+    during = [f for f, ti in zip(clip.frames, t) if 0.02 < ti < PARAMS.push.duration_s - 0.02]
+    before = [f for f, ti in zip(clip.frames, t) if ti < -0.05]
+    assert during and before
+    assert all(_orange(f) > 5 for f in during) and all(_orange(f) == 0 for f in before)
+    assert len(clip.support[0]) >= 4 and np.all(np.isfinite(clip.zmp))
+    images = compose_clip(clip, "None", PARAMS.robot.control_period_s)
+    assert images[0].size == (160, 120 + int(0.55 * 120))
+    data = gif_bytes(images, SMALL.fps)
+    assert data[:6] == b"GIF89a" and gif_bytes(images, SMALL.fps) == data
+
+
+def test_the_exported_mjcf_loads_and_stands_from_its_keyframe(tmp_path):
+    path = tmp_path / "robot.xml"
+    path.write_text(body_state_mjcf(PARAMS.robot, PARAMS.shoes, BodyState(5.0, -2.0, 0.0, "Soft-Pink")))
+    model = mujoco.MjModel.from_xml_path(str(path))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("standing").id)
+    pelvis = model.body("pelvis").id
+    start = data.qpos[2]
+    mujoco.mj_step(model, data, nstep=int(1.0 / model.opt.timestep))
+    assert abs(data.xpos[pelvis, 2] - start) < 0.05  # still standing after 1 s
+    soft = PARAMS.shoes["Soft-Pink"]
+    assert np.allclose(model.geom_solref[model.geom("pad_l0").id], soft.solref)
