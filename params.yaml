@@ -158,10 +158,11 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
   workers: 2                          # processes running body states in parallel
 
 render:                               # the clips of a push trial (render stage and command; ours)
-  width_px: 480
-  height_px: 360                      # the 3-D picture; strips of z_x and theta_ref below it
+  width_px: 400
+  height_px: 300                      # the 3-D picture; strips of z_x and theta_ref below it
   fps: 12.5                           # frames per second of robot time (the clip plays in real time)
   before_push_s: 0.6                  # shown before the push starts
   camera_distance_m: 3.2
   camera_azimuth_deg: 90.0            # looking along +y: the push (+x) goes left to right
   camera_elevation_deg: -10.0
+  gif_colors: 128                     # palette per frame: 64 turns the orange arrow brown and the green polygon grey

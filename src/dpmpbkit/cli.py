@@ -183,7 +183,8 @@ def _cmd_render(args) -> int:
                      link=p.push.link, duration_s=p.push.duration_s)
     label = {"none": "None (theta_ref held at 0)", "pd": f"PD (K_P {args.kp:g}, K_D {args.kd:g})" if args.kp is not None
              else "PD", "dpmpb": "DPMPB"}[args.controller] + f", {body.label}, {p.push.force_n:g} N"
-    write_bytes(args.out, gif_bytes(compose_clip(clip, label, p.robot.control_period_s), p.render.fps))
+    write_bytes(args.out, gif_bytes(compose_clip(clip, label, p.robot.control_period_s), p.render.fps,
+                                    p.render.gif_colors))
     print(json.dumps({**push_metrics(clip.record, TENSION), **info, "body_state": body.name, "frames": len(clip.frames),
                       "out": args.out}, indent=1))
     return 0

@@ -33,8 +33,8 @@ def test_a_filmed_push_shows_the_arrow_only_while_the_push_acts():
     assert len(clip.support[0]) >= 4 and np.all(np.isfinite(clip.zmp))
     images = compose_clip(clip, "None", PARAMS.robot.control_period_s)
     assert images[0].size == (160, 120 + int(0.55 * 120))
-    data = gif_bytes(images, SMALL.fps)
-    assert data[:6] == b"GIF89a" and gif_bytes(images, SMALL.fps) == data
+    data = gif_bytes(images, SMALL.fps, SMALL.gif_colors)
+    assert data[:6] == b"GIF89a" and gif_bytes(images, SMALL.fps, SMALL.gif_colors) == data
 
 
 def test_the_exported_mjcf_loads_and_stands_from_its_keyframe(tmp_path):

@@ -90,7 +90,7 @@ def compose_clip(clip, label: str, period_s: float, strip_height: int | None = N
     return images
 
 
-def gif_bytes(images: list, fps: float, colors: int = 64) -> bytes:
+def gif_bytes(images: list, fps: float, colors: int) -> bytes:
     """An animated GIF (looping, one adaptive palette per frame) of PIL images at ``fps``."""
     from PIL import Image
 

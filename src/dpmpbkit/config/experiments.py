@@ -97,6 +97,7 @@ class RenderParams:
     camera_distance_m: float
     camera_azimuth_deg: float  # 90: looking along +y, the push (+x) goes left to right
     camera_elevation_deg: float
+    gif_colors: int  # palette size of each GIF frame (2-256): fewer colours, smaller files
 
     def __post_init__(self):
         _check(16 <= self.width_px <= 1920 and 16 <= self.height_px <= 1080, "width_px",
@@ -104,3 +105,4 @@ class RenderParams:
         _check(0 < self.fps <= 60, "fps", "must be in (0, 60]")
         _check(self.before_push_s >= 0, "before_push_s", "must be >= 0")
         _check(self.camera_distance_m > 0, "camera_distance_m", "must be > 0")
+        _check(2 <= self.gif_colors <= 256, "gif_colors", "must be in [2, 256]")

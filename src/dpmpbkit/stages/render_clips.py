@@ -23,6 +23,7 @@ class RenderResult:
     clips: dict[str, PushClip]  # "none", "dpmpb"
     labels: dict[str, str]
     control_period_s: float
+    gif_colors: int
 
 
 def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams, control: ControlParams,
@@ -38,7 +39,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     trial_seed = stream_seed(seed, "push_trials")
     clips = {name: film_push(robot, shoes, push, render, body, factory, push.force_n, push.steps, trial_seed)
              for name, factory in factories.items()}
-    return RenderResult(clips, dict(LABELS), robot.control_period_s)
+    return RenderResult(clips, dict(LABELS), robot.control_period_s, render.gif_colors)
 
 
 def composed(result: RenderResult) -> dict:
@@ -72,4 +73,4 @@ def save(result: RenderResult, paths: dict[str, str | Path]) -> None:
     from ..analysis.clips import gif_bytes
 
     for name, images in composed(result).items():
-        write_bytes(paths[name], gif_bytes(images, result.clips[name].fps))
+        write_bytes(paths[name], gif_bytes(images, result.clips[name].fps, result.gif_colors))
