@@ -36,7 +36,7 @@ def _strips(clip, period_s: float, width: int, height: int):
         ax.tick_params(labelsize=6)
         ax.grid(alpha=0.3)
         ax.set_xlim(t0, t[-1])
-    fig.subplots_adjust(left=0.14, right=0.98, top=0.97, bottom=0.2, hspace=0.15)
+    fig.subplots_adjust(left=0.17, right=0.98, top=0.97, bottom=0.2, hspace=0.15)
     fig.canvas.draw()
     image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
     to_pixel = axes[0].transData
@@ -59,7 +59,7 @@ def _floor_inset(draw, hull: np.ndarray, zmp: np.ndarray, corner: tuple[int, int
     if np.all(np.isfinite(zmp)):
         cx, cy = px(zmp)
         draw.ellipse((cx - 4, cy - 4, cx + 4, cy + 4), fill=(215, 20, 20))
-    draw.text((x0 + 4, y0 + 2), "feet from above: ZMP", fill=(60, 60, 60))
+    draw.text((x0 + 4, y0 + 2), "feet, from above", fill=(60, 60, 60))
 
 
 def compose_clip(clip, label: str, period_s: float, strip_height: int | None = None) -> list:
