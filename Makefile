@@ -24,7 +24,7 @@ repro: setup
 	dvc repro
 	@echo
 	@echo "Figures:            figures/"
-	@ls figures/*.png
+	@ls figures/*.png figures/*.gif
 	@echo "Metrics:            metrics/ (dvc metrics show)"
 	@ls metrics/*.json
 	@echo "Executed notebooks: outputs/notebooks/ (08_summary: the study at a glance)"
