@@ -19,8 +19,8 @@ from pathlib import Path
 
 from .analysis.claims import evaluate_claims, render_markdown, render_per_seed
 from .io import write_json, write_text
+from .stages.summary import METRIC_FILES, read_metric_files
 
-METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation")
 BEGIN, END = "<!-- claims:begin -->", "<!-- claims:end -->"
 SEEDS_DIR = Path("metrics/seeds")
 
@@ -90,14 +90,9 @@ def gather_experiments(seeds: list[int]) -> dict[int, dict]:
     return found
 
 
-def workspace_metrics(root: str | Path = ".", subdir: str = "metrics") -> dict:
-    """The metric files of the workspace (the last `make repro`): ``<root>/<subdir>/<name>.json``."""
-    run = {}
-    for name in METRIC_FILES:
-        path = Path(root) / subdir / f"{name}.json"
-        if path.exists():
-            run[name] = json.loads(path.read_text())
-    return run
+def workspace_metrics(root: str | Path = ".") -> dict:
+    """The metric files of the workspace (the last `make repro`): ``<root>/metrics/<name>.json``."""
+    return read_metric_files(Path(root) / "metrics")
 
 
 def save_seed_metrics(seed: int, run: dict, seeds_dir: str | Path = SEEDS_DIR) -> None:
@@ -112,7 +107,7 @@ def load_seed_metrics(seeds: list[int], seeds_dir: str | Path = SEEDS_DIR) -> di
     for seed in seeds:
         folder = Path(seeds_dir) / f"seed-{seed}"
         if folder.is_dir():
-            found[seed] = workspace_metrics(folder, subdir="")
+            found[seed] = read_metric_files(folder)
     return found
 
 

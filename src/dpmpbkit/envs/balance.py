@@ -16,8 +16,6 @@ agent chooses theta_ref every control period for ``push.steps`` steps.
 
 from __future__ import annotations
 
-import dataclasses
-
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
@@ -129,8 +127,3 @@ class BalanceEnv(gym.Env):
         if self._camera is not None:
             self._camera.close()
             self._camera = None
-
-
-def with_params(params: Params, **changes) -> Params:
-    """``params`` with some push constants changed, e.g. ``with_params(p, steps=10)``."""
-    return dataclasses.replace(params, push=dataclasses.replace(params.push, **changes))
