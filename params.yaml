@@ -128,13 +128,14 @@ shoe_experiment:                      # E8, the real-robot experiment emulated
     - [Soft-Pink/Z, 10.0, 0.0, 3.0, 1.0]
 
 train_runs:                           # E2 and E8: one DPMPB per run, trained on data/collect/<data>.npz,
-                                      # collected with <method>; learn_pb false holds every p at 0
-  random: {data: random, method: random, learn_pb: true}
-  gradual: {data: gradual, method: gradual, learn_pb: true}
-  proposed: {data: proposed, method: proposed, learn_pb: true}
-  proposed_nopb: {data: proposed, method: proposed, learn_pb: false}   # the no-PB baseline
-  shoes: {data: shoes, method: proposed, learn_pb: true}               # E8: the 12 shoe x posture states
-  ours: {data: drawn, method: proposed, learn_pb: true}              # ours (E9): drawn body states
+                                      # collected with <method>; learn_pb false holds every p at 0;
+                                      # open_loop_steps > 0 (ours): the loss adds an open-loop rollout
+  random: {data: random, method: random, learn_pb: true, open_loop_steps: 0}
+  gradual: {data: gradual, method: gradual, learn_pb: true, open_loop_steps: 0}
+  proposed: {data: proposed, method: proposed, learn_pb: true, open_loop_steps: 0}
+  proposed_nopb: {data: proposed, method: proposed, learn_pb: false, open_loop_steps: 0}   # the no-PB baseline
+  shoes: {data: shoes, method: proposed, learn_pb: true, open_loop_steps: 0}   # E8: 12 shoe x posture states
+  ours: {data: drawn, method: proposed, learn_pb: true, open_loop_steps: 6}    # ours (E9): drawn body states
 
 drawn_states:                         # ours (E9): the body states of our design's training data, drawn
   n_states: 9                         # continuously with one state per stratum of each axis (a seeded
@@ -150,11 +151,14 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
   gate_threshold_m: 0.015             # validity gate (ours): hold theta_ref = 0 while the median |1-step
   gate_window: 10                     #   z_x prediction error| of the last gate_window steps exceeds this
   gate_latch: true                    # decide once per trial, from the steps standing before the push (false: every step)
+  gate_pulse_rad: 0.005               # and hold when the model's predicted z_x response to a one-step pulse of
+  gate_pulse_min_correlation: 0.8     #   this theta_ref correlates below this with its response at the trained
+                                      #   states (chosen on seed 0 from 0.8 / 0.85 / 0.9 / 0.95, README)
   designs:                            # name: the training run whose model is used, validity gate on/off
     paper: {run: proposed, gate: false}   # E1/E2 as the paper ran them (3 x 3 grid of body states)
     paper_gated: {run: proposed, gate: true}   # ablation: the paper's model with our validity gate
-    drawn: {run: ours, gate: false}       # ablation: our drawn body states without the gate
-    ours: {run: ours, gate: true}         # ours: drawn body states (drawn_states) and the validity gate
+    drawn: {run: ours, gate: false}       # ablation: our drawn body states and open-loop training, no gate
+    ours: {run: ours, gate: true}         # ours: drawn body states (drawn_states), open-loop training, the gate
   workers: 2                          # processes running body states in parallel
 
 render:                               # the clips of a push trial (render stage and command; ours)

@@ -26,6 +26,7 @@ STREAMS = {
     "drawn_states": 700,  # ours: the Latin-hypercube draw of the training body states
     "generalisation_online": 800,  # E9: (state index, repeat) online adaptations
     "generalisation_push": 900,  # E9: the trials at each state (the same for every controller)
+    "generalisation_pulse": 910,  # E9: standing at each trained state for the gate's reference pulse response
 }
 
 

@@ -46,6 +46,8 @@ def test_params_yaml_is_valid_and_typed(params):
         ("collect.methods", ["random", "brownian"], "collect.methods: unknown method 'brownian'"),
         ("collect.shoe", "Clogs", "collect.shoe: 'Clogs' is not in shoes"),
         ("online.momentum", 1.5, "online.momentum: must be in [0, 1)"),
+        ("train_runs.ours.open_loop_steps", -1, "train_runs.ours.open_loop_steps: must be >= 0"),
+        ("train_runs.ours.open_loop_steps", 20, "train_runs.ours.open_loop_steps: must be < train.sequence_length"),
         ("shoe_experiment.online_tests", ["Soft-Pink/X"], "shoe_experiment.online_tests"),
     ],
 )

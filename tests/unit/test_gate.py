@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import PARAMS
-from dpmpbkit.control import ValidityGate
+from dpmpbkit.control import PulseCheck, ValidityGate, response_correlation
 from dpmpbkit.robot import drawn_body_states, nearest_state_index
 from dpmpbkit.seeding import stream
 
@@ -93,3 +93,68 @@ def test_a_latched_gate_decides_once_from_the_standing_steps():
     for _ in range(3):
         gate.record(np.zeros(2), 0.0)
     assert gate.act(np.zeros(2)) == 0.0 and gate.act(np.zeros(2)) == 0.0
+
+
+class Pulsed(Scripted):
+    """Scripted, and a model whose predicted response to a command pulse is ``response``."""
+
+    def __init__(self, u, response):
+        super().__init__(u, guess=0.0)
+        self.response, self.pulses = np.asarray(response, dtype=float), 0
+
+    def pulse_response(self, s, pulse_rad):
+        self.pulses += 1
+        return self.response * pulse_rad / 0.005
+
+
+REFERENCE = np.array([0.015, 0.023, -0.056, 0.031, 0.0, -0.01])  # m per 5 mrad, the shape of E9's
+
+
+@pytest.mark.parametrize("response, holds", [(REFERENCE * 0.5, False), (np.roll(REFERENCE, 1), True),
+                                             (-REFERENCE, True)])
+def test_the_pulse_criterion_holds_a_model_whose_response_to_a_command_has_the_wrong_shape(response, holds):
+    inner = Pulsed(u=0.01, response=response)
+    gate = ValidityGate(inner, threshold_m=0.015, window=3, u_min=-0.025, u_max=0.025, latch=True,
+                        pulse=PulseCheck(REFERENCE, 0.005, 0.8))
+    gate.reset(np.zeros(2))
+    gate.record(np.zeros(2), 0.0)  # the standing fit is perfect: only the pulse decides
+    us = [gate.act(np.zeros(2)) for _ in range(4)]
+    assert us == ([0.0] * 4 if holds else [0.01] * 4)
+    assert inner.pulses == 1  # checked once per trajectory, at its first act
+    assert gate.pulse_correlations == [pytest.approx(response_correlation(response, REFERENCE))]
+    gate.reset(np.zeros(2))
+    gate.act(np.zeros(2))
+    assert inner.pulses == 2
+
+
+def test_a_flat_response_correlates_with_nothing():
+    assert response_correlation(np.zeros(6), REFERENCE) == -1.0
+    assert response_correlation(REFERENCE, 2 * REFERENCE) == pytest.approx(1.0)
+
+
+def test_the_controllers_pulse_response_is_its_models_rollout_difference():
+    import torch
+
+    from dpmpbkit.config import ModelParams
+    from dpmpbkit.control import GradientBalanceController
+    from dpmpbkit.model import DPMPB
+    from dpmpbkit.robot import STATE_LAYOUT
+    from dpmpbkit.robot.layout import N_STATE
+
+    torch.manual_seed(0)
+    n_s = N_STATE
+    model = DPMPB(n_s, 1, ModelParams(n_pb=2, encoder_units=(16,), lstm_units=8, lstm_layers=1, decoder_units=(16,)))
+    model.set_normalisation(torch.randn(50, n_s) * 0.1, torch.randn(50, 1) * 0.01)
+    model.eval()
+    pb = np.array([0.2, -0.1])
+    c = GradientBalanceController(model, pb, PARAMS.control, STATE_LAYOUT)
+    c.reset(np.zeros(2))
+    s = np.zeros(n_s)
+    got = c.pulse_response(s, 0.005)
+    with torch.no_grad():
+        u = torch.zeros(2, PARAMS.control.n_step, 1)
+        u[0, 0, 0], u[1, 0, 0] = 0.005, -0.005
+        preds, _ = model.rollout(torch.zeros(2, n_s), u, torch.as_tensor(pb, dtype=torch.float32)[None].expand(2, -1))
+    want = (preds[0, :, 0] - preds[1, :, 0]).double().numpy() / 2
+    assert np.abs(want).max() > 1e-6
+    np.testing.assert_allclose(got, want, rtol=1e-3, atol=1e-7)

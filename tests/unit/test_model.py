@@ -176,3 +176,34 @@ def test_nan_in_training_is_a_clear_error():
     data.s[10, 0] = np.nan
     with pytest.raises(TrainingDiverged, match="epoch 1"):
         train_dpmpb(data, SMALL, train_params(epochs=2, sequence_length=8), seed=0, progress=False)
+
+
+def test_open_loop_term_is_the_mse_of_the_model_fed_its_own_predictions():
+    from dpmpbkit.model.training import _loss_with_open_loop
+
+    torch.manual_seed(0)
+    data = synthetic(steps=40)
+    model = DPMPB(2, 1, SMALL)
+    s, u = torch.as_tensor(data.s, dtype=torch.float32), torch.as_tensor(data.u, dtype=torch.float32)
+    model.set_normalisation(s, u)
+    s_n, u_n = model.normalise_s(s)[None, :11], model.normalise_u(u)[None, :11]
+    p = torch.tensor([[0.3, -0.2]])
+    with torch.no_grad():
+        pred, _ = model.forward_normalised(s_n[:, :-1], u_n[:, :-1], p)
+        one_step = torch.mean((pred - s_n[:, 1:]) ** 2)
+        _, hidden = model.predict_sequence(s[None, :6], u[None, :6], p)  # the first L - H = 6 steps
+        rolled, _ = model.rollout(s[None, 6], u[None, 6:10], p, hidden)  # H = 4 steps open loop
+        open_loop = torch.mean((model.normalise_s(rolled) - s_n[:, 7:11]) ** 2)
+        total = _loss_with_open_loop(model, s_n, u_n, p, 4)
+    assert float(open_loop) > 1e-3  # an untrained model's rollout is off: the term is not vacuous
+    assert torch.allclose(total, one_step + open_loop, rtol=1e-5, atol=1e-7)
+
+
+def test_open_loop_training_lowers_the_open_loop_error(trained):
+    data, tp, plain = trained
+    ours = train_dpmpb(data, SMALL, tp, seed=0, open_loop_steps=6, progress=False)
+    held = data.split(tp.holdout_fraction, tp.holdout_block)
+    assert not np.array_equal(plain.pb, ours.pb)
+    e_plain = evaluate(plain.model, plain.pb, data, held, 6)["mse_6step"]
+    e_ours = evaluate(ours.model, ours.pb, data, held, 6)["mse_6step"]
+    assert e_ours < e_plain

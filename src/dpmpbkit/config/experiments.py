@@ -57,6 +57,8 @@ class GeneralisationParams:
     gate_threshold_m: float  # validity gate: hold theta_ref while the median |1-step z_x error|
     gate_window: int  # over the last gate_window steps exceeds gate_threshold_m
     gate_latch: bool  # decide once per trial, from the steps standing before the push (else every step)
+    gate_pulse_rad: float  # validity gate, pulse criterion: the command pulse of the predicted response
+    gate_pulse_min_correlation: float  # hold when its correlation with the trained states' response is below
     designs: dict[str, DesignParams]
     workers: int  # processes running body states in parallel
 
@@ -68,6 +70,8 @@ class GeneralisationParams:
         _check(self.online_repeats >= 1, "online_repeats", "must be >= 1")
         _check(self.gate_threshold_m > 0, "gate_threshold_m", "must be > 0")
         _check(self.gate_window >= 1, "gate_window", "must be >= 1")
+        _check(self.gate_pulse_rad > 0, "gate_pulse_rad", "must be > 0")
+        _check(-1 <= self.gate_pulse_min_correlation <= 1, "gate_pulse_min_correlation", "must be in [-1, 1]")
         _check(len(self.designs) >= 1, "designs", "needs at least one design")
         _check(self.workers >= 1, "workers", "must be >= 1")
 
@@ -79,10 +83,12 @@ class TrainRunParams:
     data: str  # a file data/collect/<data>.npz: a collection method, "shoes" (E8) or "drawn" (ours, E9)
     method: str  # the collection method those data were collected with
     learn_pb: bool  # false: every p stays 0 (the no-PB baseline)
+    open_loop_steps: int  # ours: > 0 adds the MSE of an open-loop rollout of this many steps to the loss
 
     def __post_init__(self):
         _check(self.method in COLLECTION_METHODS, "method", f"unknown method {self.method!r}; "
                f"choose from {COLLECTION_METHODS}")
+        _check(self.open_loop_steps >= 0, "open_loop_steps", "must be >= 0 (0: the paper's 1-step loss only)")
 
 
 @dataclass(frozen=True)

@@ -273,6 +273,8 @@ class Params:
         for run, spec in self.train_runs.items():
             _check(spec.data in (*self.collect.methods, "shoes", "drawn"), f"train_runs.{run}.data",
                    f"{spec.data!r} is not a collection method of collect.methods, shoes nor drawn")
+            _check(spec.open_loop_steps < self.train.sequence_length, f"train_runs.{run}.open_loop_steps",
+                   f"must be < train.sequence_length ({self.train.sequence_length}): the rollout ends a window")
         for name, design in self.generalisation.designs.items():
             _check(design.run in self.train_runs, f"generalisation.designs.{name}.run",
                    f"{design.run!r} is not a run of train_runs")

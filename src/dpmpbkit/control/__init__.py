@@ -5,7 +5,7 @@ controller reaches a model only through the model's own API (``rollout_engine()`
 ``rollout``), never by importing it."""
 
 from .base import Controller, HoldController, check_controller
-from .gate import ValidityGate
+from .gate import PulseCheck, ValidityGate, response_correlation
 from .gradient import GradientBalanceController, dpmpb_controller_factory
 from .loss import learning_rates
 from .pd import PDController
@@ -13,5 +13,5 @@ from .policies import POLICIES, CollectionPolicy, GradualCollection, ProposedCol
 from .reference import ReferenceGradientController
 
 __all__ = ["Controller", "HoldController", "check_controller", "GradientBalanceController", "ReferenceGradientController",
-           "PDController", "ValidityGate", "dpmpb_controller_factory", "learning_rates", "CollectionPolicy", "RandomCollection",
+           "PDController", "PulseCheck", "ValidityGate", "response_correlation", "dpmpb_controller_factory", "learning_rates", "CollectionPolicy", "RandomCollection",
            "GradualCollection", "ProposedCollection", "POLICIES", "make_policy"]

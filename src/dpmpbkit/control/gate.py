@@ -6,23 +6,51 @@ prediction of each observed state (``predicted``, as :class:`GradientBalanceCont
 does). While the median |z_x error| of the last ``window`` predictions exceeds
 ``threshold_m``, it holds theta_ref at ``u_hold`` (the None baseline) instead of
 following the model; with ``latch`` the decision is taken once, at the first ``act``
-after a reset (from the steps recorded while standing), and kept for the trajectory; every command is clipped to [u_min, u_max], the range the model
-was trained on. The wrapped controller is told what was really applied, so its LSTM
-state follows the real trajectory.
+after a reset (from the steps recorded while standing), and kept for the trajectory.
+
+With a :class:`PulseCheck`, it also holds for the whole trajectory when, at that first
+``act``, the model's predicted response of z_x to a one-step command pulse (the wrapped
+controller's ``pulse_response``) correlates less than ``min_correlation`` with a
+reference response: the model's own at the body states it was trained on, with their
+trained p. The robot's response to a command hardly changes with the body state (README,
+E9), so a model whose response at this p departs from it does not know this body.
+
+Every command is clipped to [u_min, u_max], the range the model was trained on. The
+wrapped controller is told what was really applied, so its LSTM state follows the real
+trajectory.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
+
+
+@dataclass(frozen=True)
+class PulseCheck:
+    """The pulse-response criterion of :class:`ValidityGate`: ``reference`` (m, one value per
+    predicted step), the response to a pulse of ``pulse_rad``; hold below ``min_correlation``."""
+
+    reference: np.ndarray
+    pulse_rad: float
+    min_correlation: float
+
+
+def response_correlation(a, b) -> float:
+    """Pearson correlation of two responses (-1 when either is flat: nothing to compare)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if np.std(a) == 0.0 or np.std(b) == 0.0:
+        return -1.0
+    return float(np.corrcoef(a, b)[0, 1])
 
 
 class ValidityGate:
     """A :class:`~dpmpbkit.control.Controller` around ``controller``; ``zmp_x_index``: z_x in s."""
 
     def __init__(self, controller, threshold_m: float, window: int, u_min: float, u_max: float, latch: bool,
-                 u_hold: float = 0.0, zmp_x_index: int = 0):
+                 u_hold: float = 0.0, zmp_x_index: int = 0, pulse: PulseCheck | None = None):
         if not u_min <= u_hold <= u_max:
             raise ValueError(f"u_hold {u_hold} must lie in [u_min, u_max] = [{u_min}, {u_max}]")
         self.controller = controller
@@ -31,6 +59,9 @@ class ValidityGate:
         self.errors: deque = deque(maxlen=self.window)
         self.latch = bool(latch)
         self._latched: bool | None = None
+        self.pulse = pulse
+        self._pulse_hold = self._started = False
+        self.pulse_correlations: list[float] = []  # one per trajectory, with a PulseCheck
         self.held_steps = 0
         self.clipped_steps = 0
 
@@ -42,6 +73,8 @@ class ValidityGate:
     @property
     def holding(self) -> bool:
         """Whether the gate holds theta_ref now."""
+        if self._pulse_hold:
+            return True
         if self._latched is not None:
             return self._latched
         return bool(self.errors) and self.model_error_m > self.threshold_m
@@ -55,6 +88,8 @@ class ValidityGate:
         self.controller.reset(z_ref)
         self.errors.clear()
         self._latched = None
+        self._pulse_hold = False
+        self._started = False
         self.held_steps = self.clipped_steps = 0
 
     def record(self, s, u) -> None:
@@ -63,6 +98,11 @@ class ValidityGate:
 
     def act(self, s) -> float:
         u = float(self.controller.act(s))
+        if self.pulse is not None and not self._started:
+            corr = response_correlation(self.controller.pulse_response(s, self.pulse.pulse_rad), self.pulse.reference)
+            self.pulse_correlations.append(corr)
+            self._pulse_hold = corr < self.pulse.min_correlation
+        self._started = True
         if self.latch and self._latched is None:
             self._latched = self.holding  # from the steps before: the robot standing, undisturbed
         self._note(s)

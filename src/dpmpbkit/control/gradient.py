@@ -85,6 +85,18 @@ class GradientBalanceController:
         self._last = (np.asarray(s, dtype=np.float64), u)
         return u
 
+    def pulse_response(self, s, pulse_rad: float) -> np.ndarray:
+        """The model's predicted response of z_x (m, N_step steps) to a one-step pulse of
+        ``pulse_rad`` in theta_ref at ``s`` (otherwise standing, theta_ref = 0), from the LSTM
+        state of the real trajectory so far: half the difference of the +pulse and -pulse rollouts."""
+        self._carry()
+        s_n = (np.asarray(s, dtype=np.float64) - self.s_mean) / self.s_std
+        u_n = np.full((2, self.params.n_step), -self.u_mean / self.u_std)
+        u_n[:, 0] += np.array([pulse_rad, -pulse_rad]) / self.u_std
+        preds, _ = self.engine.rollout(s_n.astype(np.float32), self.hidden, u_n, self._pb32)
+        ix = self.layout.zmp.start
+        return (preds[0, :, ix].astype(np.float64) - preds[1, :, ix].astype(np.float64)) / 2.0 * self.s_std[ix]
+
     def applied(self, u: float) -> None:
         """The command actually applied after :meth:`act` was ``u`` (e.g. held or clipped by a
         :class:`~dpmpbkit.control.ValidityGate`): the LSTM state follows ``u``, not the choice."""

@@ -1,7 +1,10 @@
 """Training of DPMPB: the weights W and one parametric bias p_k per body state, together.
 
 Paper section II-C: every p_k starts at 0 and is optimised with W by the mean squared
-error of next-state prediction (Adam). Interleaved blocks (``holdout_fraction`` of
+error of next-state prediction (Adam). Ours (``open_loop_steps`` = H > 0): the loss adds
+the mean squared error of an H-step open-loop rollout (the model fed its own predictions
+and the recorded commands) over the last H steps of each window, the prediction the
+balance controller optimises through. Interleaved blocks (``holdout_fraction`` of
 every body state's samples) are held out for evaluation. Training works on windows of
 ``sequence_length`` transitions that never cross a segment boundary (a reset).
 """
@@ -36,15 +39,33 @@ def _windows(runs: list[np.ndarray], length: int, stride: int) -> np.ndarray:
     return np.concatenate(starts) if starts else np.zeros(0, dtype=np.int64)
 
 
+def _loss_with_open_loop(model: DPMPB, s_n, u_n, p, steps: int):
+    """1-step teacher-forced MSE over windows s_n (B, L + 1, N_s), u_n (B, L + 1, N_u), plus the
+    MSE of a ``steps``-step open-loop rollout from step L - steps with the recorded commands."""
+    length = s_n.shape[1] - 1
+    start = length - steps
+    pred_a, hidden = model.forward_normalised(s_n[:, :start], u_n[:, :start], p)
+    pred_b, _ = model.forward_normalised(s_n[:, start:length], u_n[:, start:length], p, hidden)
+    loss = torch.mean((torch.cat([pred_a, pred_b], dim=1) - s_n[:, 1:]) ** 2)
+    x, rollout = s_n[:, start], []
+    for k in range(steps):
+        y, hidden = model.forward_normalised(x[:, None], u_n[:, start + k, None], p, hidden)
+        x = y[:, 0]
+        rollout.append(x)
+    return loss + torch.mean((torch.stack(rollout, dim=1) - s_n[:, start + 1:]) ** 2)
+
+
 def train_dpmpb(
     data: Dataset,
     model_params: ModelParams,
     train_params: TrainParams,
     seed: int,
     learn_pb: bool = True,
+    open_loop_steps: int = 0,
     progress: bool = True,
 ) -> TrainResult:
-    """Train a DPMPB on ``data``; with ``learn_pb=False`` every p stays 0 (the no-PB baseline)."""
+    """Train a DPMPB on ``data``; with ``learn_pb=False`` every p stays 0 (the no-PB baseline);
+    ``open_loop_steps`` > 0 adds the open-loop term (ours, module docstring)."""
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     torch.manual_seed(seed)
@@ -80,8 +101,11 @@ def train_dpmpb(
         total, count = 0.0, 0
         for b in range(0, len(order), train_params.batch_size):
             idx = order[b : b + train_params.batch_size, None] + offsets  # (B, L + 1)
-            pred, _ = model.forward_normalised(s_n[idx[:, :-1]], u_n[idx[:, :-1]], pb[k_idx[idx[:, 0]]])
-            loss = torch.mean((pred - s_n[idx[:, 1:]]) ** 2)
+            if open_loop_steps:
+                loss = _loss_with_open_loop(model, s_n[idx], u_n[idx], pb[k_idx[idx[:, 0]]], open_loop_steps)
+            else:
+                pred, _ = model.forward_normalised(s_n[idx[:, :-1]], u_n[idx[:, :-1]], pb[k_idx[idx[:, 0]]])
+                loss = torch.mean((pred - s_n[idx[:, 1:]]) ** 2)
             if not torch.isfinite(loss):
                 raise TrainingDiverged(
                     f"training loss became {loss.item()} at epoch {epoch + 1}; lower train.learning_rate"

@@ -34,7 +34,7 @@ def run(run_name: str, train_runs: dict[str, TrainRunParams], seed: int, model_p
     t0 = time.perf_counter()
     result = train_dpmpb(dataset, model_params, train_params,
                          seed=stream_seed(seed, "train", list(train_runs).index(run_name)), learn_pb=spec.learn_pb,
-                         progress=progress)
+                         open_loop_steps=spec.open_loop_steps, progress=progress)
     train_seconds = time.perf_counter() - t0
     held = dataset.split(train_params.holdout_fraction, train_params.holdout_block)
     evaluation = evaluate(result.model, result.pb, dataset, held, train_params.rollout_steps_eval)

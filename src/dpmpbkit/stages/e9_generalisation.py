@@ -4,7 +4,8 @@ At every (spine, offset) of a grid, the push of ``push.*`` with: None, the tuned
 and for each training design (``generalisation.designs``: the paper's 3 x 3 grid, our
 drawn states) DPMPB with p found online in that state (from p = 0, then the push) and
 DPMPB with the trained p of the nearest trained state. Every controller at a state meets
-the same seeded trials. Also per state: the model's 1-step z_x error while standing (its
+the same seeded trials; the validity gate's pulse criterion compares with the model's
+response at its trained states (:func:`pulse_reference`). Also per state: the model's 1-step z_x error while standing (its
 bias says whether the model knows this body) and the spread of online p over repeats
 from different seeds.
 """
@@ -19,7 +20,7 @@ import numpy as np
 from ..analysis.metrics import push_metrics
 from ..config import (CollectParams, ControlParams, GeneralisationParams, OnlineParams, PushParams, RobotParams,
                       ShoeParams)
-from ..control import GradientBalanceController, HoldController, PDController, ValidityGate
+from ..control import GradientBalanceController, HoldController, PDController, PulseCheck, ValidityGate
 from ..io import read_json, write_json
 from ..loops import adapt_online, push_test
 from ..model import OnlinePBAdapter, TrainedModel
@@ -35,6 +36,7 @@ class GeneralisationResult:
     summary: dict  # per controller: mean and worst ratio to None, falls, states better / worse
     trained_states: dict[str, list[list[float]]]  # design -> its training body states (spine, offset)
     grid: tuple[tuple[float, ...], tuple[float, ...]]  # (spine values, offset values)
+    pulse_reference_m: dict[str, list[float]]  # training run -> the gate's reference pulse response
 
 
 def standing_z_error(model, pb, robot: RobotParams, shoes, body: BodyState, steps: int, seed: int) -> dict:
@@ -53,14 +55,31 @@ def standing_z_error(model, pb, robot: RobotParams, shoes, body: BodyState, step
     return {"bias_m": float(err.mean()), "rms_m": float(np.sqrt(np.mean(err ** 2)))}
 
 
-def _controller(model, pb, control: ControlParams, gate: bool, g: GeneralisationParams, collect: CollectParams,
-                gates: list):
+def pulse_reference(trained, robot: RobotParams, shoes, control: ControlParams, standing_steps: int,
+                    pulse_rad: float, seed: int) -> np.ndarray:
+    """The model's predicted z_x response (m) to a one-step pulse of ``pulse_rad``, averaged over
+    its trained body states with their trained p, each from ``standing_steps`` steps standing
+    there (as before a push): the reference of the validity gate's pulse criterion."""
+    responses = []
+    for k, body in enumerate(trained.body_states):
+        humanoid = Humanoid(robot, shoes, body, seed=stream_seed(seed, "generalisation_pulse", k))
+        controller = GradientBalanceController(trained.model, trained.pb[k], control, STATE_LAYOUT)
+        s = humanoid.reset()
+        for _ in range(standing_steps):
+            controller.record(s, 0.0)
+            s = humanoid.step(0.0)
+        responses.append(controller.pulse_response(s, pulse_rad))
+    return np.mean(responses, axis=0)
+
+
+def _controller(model, pb, control: ControlParams, pulse: PulseCheck | None, g: GeneralisationParams,
+                collect: CollectParams, gates: list):
     def make():
         inner = GradientBalanceController(model, pb, control, STATE_LAYOUT)
-        if not gate:
+        if pulse is None:
             return inner
         wrapped = ValidityGate(inner, g.gate_threshold_m, g.gate_window, collect.theta_min_rad, collect.theta_max_rad,
-                               g.gate_latch)
+                               g.gate_latch, pulse=pulse)
         gates.append(wrapped)
         return wrapped
     return make
@@ -87,7 +106,7 @@ def _state_job(job: tuple[int, float, float]) -> dict:
     row = {"spine_deg": spine, "offset_deg": offset, "runs": {"none": pushed(HoldController),
                                                                "pd_tuned": pushed(lambda: PDController(kp, kd, period))},
            "standing_z_error": {}, "online_pb": {}, "online_spread": {}, "trained": {}}
-    for name, (trained, gate) in c["designs"].items():
+    for name, (trained, pulse) in c["designs"].items():
         ends = []
         for r in range(g.online_repeats):
             adapter = OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online)
@@ -101,10 +120,11 @@ def _state_job(job: tuple[int, float, float]) -> dict:
         row["trained"][name] = bool(np.allclose(trained.grid[near], (spine, offset)))
         for kind, pb in (("online", ends[0]), ("nearest", trained.pb[near])):
             gates: list = []
-            m = pushed(_controller(trained.model, pb, control, gate, g, collect, gates))
-            if gate:
+            m = pushed(_controller(trained.model, pb, control, pulse, g, collect, gates))
+            if pulse is not None:
                 m["gate_held_steps"] = int(sum(x.held_steps for x in gates))
                 m["gate_clipped_steps"] = int(sum(x.clipped_steps for x in gates))
+                m["gate_pulse_correlation"] = float(np.mean([c for x in gates for c in x.pulse_correlations]))
             row["runs"][f"{name}_{kind}"] = m
             row["standing_z_error"][f"{name}_{kind}"] = standing_z_error(
                 trained.model, pb, robot, shoes, body, g.standing_steps, trial_seed)
@@ -156,7 +176,12 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
 
     g = generalisation
     tuned = read_json(control_setup_path)["pd_tuned"]
-    designs = {name: (TrainedModel.load(Path(model_dir) / f"{d.run}.pt"), d.gate) for name, d in g.designs.items()}
+    runs = dict.fromkeys(d.run for d in g.designs.values())  # in the order of the designs
+    models = {run: TrainedModel.load(Path(model_dir) / f"{run}.pt") for run in runs}
+    references = {run: pulse_reference(models[run], robot, shoes, control, push.standing_steps, g.gate_pulse_rad, seed)
+                  for run in dict.fromkeys(d.run for d in g.designs.values() if d.gate)}
+    designs = {name: (models[d.run], PulseCheck(references[d.run], g.gate_pulse_rad, g.gate_pulse_min_correlation)
+                      if d.gate else None) for name, d in g.designs.items()}
     _CONTEXT.update(seed=seed, robot=robot, shoes=shoes, collect=collect, online=online, control=control, push=push,
                     g=g, designs=designs, pd_gains=(tuned["kp"], tuned["kd"]))
     jobs = [(i, sp, off) for i, (sp, off) in enumerate((sp, off) for sp in g.spine_pitch_deg
@@ -176,7 +201,8 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     bar.close()
     trained_states = {name: trained.grid.tolist() for name, (trained, _) in designs.items()}
     return GeneralisationResult(states, summarise(states), trained_states,
-                                (tuple(g.spine_pitch_deg), tuple(g.ankle_offset_deg)))
+                                (tuple(g.spine_pitch_deg), tuple(g.ankle_offset_deg)),
+                                {run: ref.tolist() for run, ref in references.items()})
 
 
 def figures(result: GeneralisationResult) -> dict:
@@ -194,6 +220,7 @@ def save(result: GeneralisationResult, metrics_path: str | Path, states_path: st
 
     write_json(metrics_path, {"summary": result.summary})
     write_json(states_path, {"states": result.states, "trained_states": result.trained_states,
+                             "pulse_reference_m": result.pulse_reference_m,
                              "grid": {"spine_pitch_deg": list(result.grid[0]),
                                       "ankle_offset_deg": list(result.grid[1])}})
     figs = figures(result)
