@@ -25,6 +25,7 @@ plots:
   - figures/act_control.png
   - figures/sim_generalisation.png
   - figures/sim_generalisation_bias.png
+  - figures/sim_control_rate.png
 
 stages:
   collect:
@@ -384,6 +385,86 @@ stages:
       - metrics/generalisation.json:
           cache: false
 
+  rate_model:                         # E10 (ours): a Proposed model at each faster control rate
+    foreach:                          # rate name (names.rate_name) -> index in control_rate.periods_s
+      15hz: 1
+      50hz: 2
+      100hz: 3
+    do:
+      cmd: >-
+        ${nb} notebooks/10_rate_model.ipynb outputs/notebooks/10_rate_model_${key}.ipynb
+        -p index ${item} -p model_path data/models/rate_${key}.pt -p curve_path metrics/curves/train_rate_${key}.csv
+      deps:
+        - notebooks/10_rate_model.ipynb
+        - tools/run_notebook.sh
+        - src/dpmpbkit/__init__.py
+        - src/dpmpbkit/analysis
+        - src/dpmpbkit/config
+        - src/dpmpbkit/control
+        - src/dpmpbkit/data.py
+        - src/dpmpbkit/io.py
+        - src/dpmpbkit/loops
+        - src/dpmpbkit/model
+        - src/dpmpbkit/names.py
+        - src/dpmpbkit/robot
+        - src/dpmpbkit/seeding.py
+        - src/dpmpbkit/stages/__init__.py
+        - src/dpmpbkit/stages/e10_rate_model.py
+      params:
+        - seed
+        - robot
+        - shoes.${collect.shoe}
+        - collect
+        - model
+        - train
+        - push
+        - control_rate
+      outs:
+        - data/models/rate_${key}.pt
+        - outputs/notebooks/10_rate_model_${key}.ipynb
+        - metrics/curves/train_rate_${key}.csv:
+            cache: false
+
+  control_rate:                       # E10 (ours)
+    cmd: ${nb} notebooks/11_control_rate.ipynb outputs/notebooks/11_control_rate.ipynb
+    deps:
+      - notebooks/11_control_rate.ipynb
+      - tools/run_notebook.sh
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/model
+      - src/dpmpbkit/names.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e10_control_rate.py
+      - data/models/proposed.pt
+      - data/models/rate_15hz.pt
+      - data/models/rate_50hz.pt
+      - data/models/rate_100hz.pt
+      - metrics/control_setup.json
+    params:
+      - seed
+      - robot
+      - shoes.${collect.shoe}
+      - collect
+      - train
+      - control
+      - push
+      - control_rate
+    outs:
+      - outputs/notebooks/11_control_rate.ipynb
+      - figures/sim_control_rate.png:
+          cache: false
+    metrics:
+      - metrics/control_rate.json:
+          cache: false
+
   summary:                            # the study at a glance: headline numbers and this seed's claims
     cmd: ${nb} notebooks/08_summary.ipynb outputs/notebooks/08_summary.ipynb
     deps:
@@ -405,6 +486,7 @@ stages:
       - metrics/control.json
       - metrics/shoes.json
       - metrics/generalisation.json
+      - metrics/control_rate.json
     params:
       - collect.methods
       - push.wrong_pb_states_deg

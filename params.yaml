@@ -161,6 +161,13 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
     ours: {run: ours, gate: true}         # ours: drawn body states (drawn_states), open-loop training, the gate
   workers: 2                          # processes running body states in parallel
 
+control_rate:                         # E10 (ours): the push of push.* at (0, 0) at higher control rates
+  periods_s: [0.2, 0.066, 0.02, 0.01] # 5, 15.2, 50, 100 Hz (whole numbers of 2 ms physics steps); the first is E1-E9's
+  long_horizon_steps: [6, 18, 60, 24] # N_step covering the paper's 1.2 s (6, 18, 60, 120), or the longest whose
+                                      #   control step fits in half the period on one core (bench control --rate)
+  train_epochs: [300, 300, 300, 300]  # per rate: epochs of that rate's Proposed model (E2's at 5 Hz)
+  trials: 5
+
 render:                               # the clips of a push trial (render stage and command; ours)
   width_px: 400
   height_px: 300                      # the 3-D picture; strips of z_x and theta_ref below it

@@ -6,6 +6,10 @@ changing commands as in collection) and the wall time of one method's collection
 ``control``: one control step of the balance controller (paper settings) on recorded
 states, fast and paper-style reference in the same process, and one online PB update;
 writes ``metrics/bench.json``.
+``control --rate HZ ...``: the same at the control rates of E10 (``control_rate``), with
+that rate's model if it has been trained, at the paper's N_step and the rate's long
+horizon: the control step (carry included) and one online PB update against half the
+control period; added to ``metrics/bench.json`` under ``rates``.
 ``kernels``: the ideas inside the compiled rollout, each against what it replaced: the
 matrix products of one 9-candidate rollout by BLAS (float64, float32) and by the
 hand-written kernel, and tanh by libm and by the rational function.
@@ -20,6 +24,7 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+import dataclasses  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 
@@ -57,7 +62,7 @@ def bench_sim(params) -> dict:
     }
 
 
-def _model_and_states(params):
+def _model_and_states(params, model_path=None):
     """The trained Proposed model and its recorded states if the pipeline has run, else an
     untrained model at the paper's sizes and states from a short collection."""
     from pathlib import Path
@@ -71,7 +76,8 @@ def _model_and_states(params):
     from .robot import sim_body_states
     from .seeding import collection_key
 
-    model_path, data_path = Path("data/models/proposed.pt"), Path("data/collect/proposed.npz")
+    data_path = Path("data/collect/proposed.npz")
+    model_path = Path(model_path or "data/models/proposed.pt")
     if data_path.exists():
         data = Dataset.load(data_path)
     else:
@@ -93,7 +99,9 @@ BENCH_JSON_KEYS = ("control_ms_median", "control_ms_p90", "control_warmup_s", "r
                    "online_update_ms_median")
 
 
-def bench_control(params, steps: int = 500, reference_steps: int = 20) -> dict:
+def bench_control(params, steps: int = 500, reference_steps: int = 20, control=None, model_path=None) -> dict:
+    """The control step of the fast controller and of the paper-style reference (ms) at
+    ``control`` (default params.control), and one online PB update."""
     import torch
 
     from .control import GradientBalanceController, ReferenceGradientController
@@ -101,7 +109,8 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20) -> dict:
     from .robot import STATE_LAYOUT
 
     torch.set_num_threads(1)
-    model, pb, data, source = _model_and_states(params)
+    model, pb, data, source = _model_and_states(params, model_path)
+    params = params if control is None else dataclasses.replace(params, control=control)
     s = data.s[len(data.s) // 3:]
     t0 = time.perf_counter()
     fast = GradientBalanceController(model, pb, params.control, STATE_LAYOUT)
@@ -246,7 +255,7 @@ def main(parts: list[str] | None = None) -> int:
                   f"{r['collect_robot_time_s']:.0f} s of robot time (+ settling after resets), "
                   f"{r['collect_falls']} falls")
         elif part == "control":
-            from .io import write_json
+            from .io import read_json, write_json
 
             r = bench_control(params)
             c = params.control
@@ -260,7 +269,9 @@ def main(parts: list[str] | None = None) -> int:
                   f"first call {r['reference_warmup_s']:.2f} s")
             print(f"  speed-up                {r['speedup']:8.1f} x")
             print(f"  online PB update        {r['online_update_ms_median']:8.2f} ms median")
-            write_json("metrics/bench.json", {k: r[k] for k in BENCH_JSON_KEYS})
+            old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
+            write_json("metrics/bench.json", {**{k: r[k] for k in BENCH_JSON_KEYS},
+                                              **({"rates": old["rates"]} if "rates" in old else {})})
         elif part == "kernels":
             r = bench_kernels(params)
             print(f"inside one rollout of {params.control.n_batch - 1} candidates x {params.control.n_step} steps "

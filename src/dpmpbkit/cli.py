@@ -252,6 +252,15 @@ def _cmd_verify(args) -> int:
 def _cmd_bench(args) -> int:
     from .bench import main as bench_main
 
+    if args.rate:  # E10's rates: the controller at each (bench_rates)
+        from .bench_rates import print_rates
+        from .config import load_params
+
+        if args.parts != ["control"]:
+            print("error: --rate measures the control part only: python -m dpmpbkit bench control --rate 100",
+                  file=sys.stderr)
+            return 2
+        return print_rates(load_params("params.yaml"), args.rate)
     return bench_main(args.parts)
 
 

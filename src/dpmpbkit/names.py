@@ -39,3 +39,13 @@ def push_run_groups(methods, push) -> dict[str, list[str]]:
         "E6": ["proposed", *(wrong_pb_run(*s) for s in push.wrong_pb_states_deg)],
         "E7": [cost_variant_run(c_f, c_u) for c_f, c_u in push.cost_variants],
     }
+
+
+def rate_name(period_s: float) -> str:
+    """E10: the name of a control rate, its frequency rounded to whole hertz, e.g. "100hz" for 0.01 s."""
+    return f"{round(1.0 / period_s)}hz"
+
+
+def rate_model_run(period_s: float) -> str:
+    """E10: the Proposed model trained at a control rate, e.g. "rate_100hz" (data/models/rate_100hz.pt)."""
+    return f"rate_{rate_name(period_s)}"

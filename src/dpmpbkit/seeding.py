@@ -26,6 +26,10 @@ STREAMS = {
     "drawn_states": 700,  # ours: the Latin-hypercube draw of the training body states
     "generalisation_online": 800,  # E9: (state index, repeat) online adaptations
     "generalisation_push": 900,  # E9: the trials at each state (the same for every controller)
+    "collect_rate": 1000,  # + 10 x rate index + method index: E10's collection at each control rate
+    "rate_train": 1100,  # E10: training of each rate's model (rate index)
+    "rate_pd_tuning": 1200,  # E10: the PD tuning trials at each rate (rate index)
+    "rate_push": 1300,  # E10: the push trials at each rate (rate index; the base rate uses push_trials)
     "generalisation_pulse": 910,  # E9: standing at each trained state for the gate's reference pulse response
 }
 

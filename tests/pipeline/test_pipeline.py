@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from conftest import PARAMS, ROOT
-from dpmpbkit.names import push_run_groups, shoe_state_key, state_key
+from dpmpbkit.names import push_run_groups, rate_name, shoe_state_key, state_key
 
 pytestmark = pytest.mark.slow
 
@@ -27,6 +27,7 @@ SMALL = {
     "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 2.5], "trials": 1, "standing_steps": 4,
                        "online_repeats": 2, "workers": 2},
     "render": {"width_px": 96, "height_px": 72, "fps": 5.0},
+    "control_rate": {"train_epochs": [1, 1, 1, 1], "trials": 1, "long_horizon_steps": [3, 4, 4, 4]},
 }
 
 
@@ -62,7 +63,7 @@ def pipeline(params_dict, tmp_path_factory):
 
 def test_every_stage_writes_its_outputs(pipeline):
     for fig in ("sim_collect", "sim_pb_map", "sim_pb", "sim_control1", "sim_control2", "sim_control3",
-                "act_pb", "act_control", "sim_generalisation", "sim_generalisation_bias"):
+                "act_pb", "act_control", "sim_generalisation", "sim_generalisation_bias", "sim_control_rate"):
         assert (pipeline / f"figures/{fig}.png").stat().st_size > 5_000, fig
     for run in PARAMS.train_runs:
         assert (pipeline / f"data/models/{run}.pt").exists()
@@ -105,6 +106,13 @@ def test_metric_files_have_the_named_keys(pipeline):
     states = read("generalisation_states")["states"]
     assert len(states) == 2 and set(states[0]["online_pb"]) == set(designs)
     assert all(len(s["online_pb"]["ours"]) == 2 for s in states)
+    rates = read("control_rate")
+    names = [rate_name(p) for p in PARAMS.control_rate.periods_s]
+    assert list(rates["rates"]) == names == list(rates["summary"]["E_z_integral_ms"])
+    assert set(rates["rates"]["5hz"]["runs"]) == {"none", "pd_tuned", "dpmpb"}  # N_step 3 = the long horizon there
+    assert set(rates["rates"]["100hz"]["runs"]) == {"none", "pd_tuned", "dpmpb", "dpmpb_long"}
+    for row in rates["rates"].values():
+        assert row["runs"]["none"]["E_z_integral_ms"] > 0 and row["runs"]["none"]["diverged"] == 0
 
 
 def test_a_second_repro_has_nothing_to_do(pipeline):
@@ -116,7 +124,7 @@ def test_a_second_repro_has_nothing_to_do(pipeline):
 def test_every_executed_notebook_shows_its_figures(pipeline):
     """Figures are shown from the stage's result as PNG outputs, whatever matplotlib's backend."""
     executed = sorted((pipeline / "outputs/notebooks").glob("*.ipynb"))
-    assert len(executed) == 19
+    assert len(executed) == 23
     for nb in (n for n in executed if n.name != "08_summary.ipynb"):  # the summary is tables only
         doc = json.loads(nb.read_text())
         images = sum("image/png" in o.get("data", {}) for c in doc["cells"] for o in c.get("outputs", []))
@@ -159,6 +167,6 @@ def test_a_forced_rerun_leaves_every_byte_as_it_was(pipeline):
 
 def test_the_summary_holds_the_headline_numbers(pipeline):
     summary = json.loads((pipeline / "metrics/summary.json").read_text())
-    assert set(summary) == {"collect_falls", "mse_1step", "E5_E_z_m", "E9_ratio_to_none", "claims"}
+    assert set(summary) == {"collect_falls", "mse_1step", "E5_E_z_m", "E9_ratio_to_none", "E10_E_z_integral_ms", "claims"}
     assert set(summary["collect_falls"]) == set(PARAMS.collect.methods)
     assert summary["claims"]["measured"] >= 10 and 0 <= summary["claims"]["held"] <= summary["claims"]["measured"]

@@ -161,8 +161,27 @@ def evaluate_claims(runs: list[dict], wrong_pb_states_deg) -> list[ClaimRow]:
                          f"E_f {_ms(v[:, 0])} N vs {_ms(v[:, 1])} N (ratio {_ms(ratio)})", int(ok.sum()), len(ok)))
 
     rows.append(_shoe_claim(runs))
+    rows.append(_rate_claim(runs))
     rows.extend(_generalisation_claims(runs))
     return rows
+
+
+def _rate_claim(runs: list[dict]) -> ClaimRow:
+    """C11 (the paper's limitation section, E10): faster control responds faster to a push:
+    DPMPB (the better of its two horizons) at the fastest rate has a clearly lower time-integral
+    E_z than DPMPB at the base rate."""
+    measured = [r["control_rate"] for r in runs if "control_rate" in r]
+    text = "C11 (E10) faster control responds faster to a push: DPMPB at the fastest rate clearly below DPMPB at 5 Hz"
+    paper = "limitation: ~15 Hz no better than 5 Hz; ~100 Hz would respond faster (not run)"
+    if not measured:
+        return ClaimRow(text, paper, "not measured", 0, 0)
+    parts = []
+    for rate in measured[0]["rates"]:
+        ez = [m["summary"]["E_z_integral_ms"][rate] for m in measured]
+        best = [e[m["summary"]["best_dpmpb"][rate]] for e, m in zip(ez, measured)]
+        parts.append(f"{rate}: DPMPB {_ms(best)}, PD {_ms([e['pd_tuned'] for e in ez])}, None {_ms([e['none'] for e in ez])}")
+    held = sum(int(m["summary"]["fastest_dpmpb_clearly_below_base"]) for m in measured)
+    return ClaimRow(text, paper, "integral E_z [m s]: " + "; ".join(parts), held, len(measured))
 
 
 def _generalisation_claims(runs: list[dict]) -> list[ClaimRow]:

@@ -1,6 +1,6 @@
 """The sections of params.yaml that describe experiments beyond one stage's constants: E8's
 shoes and postures, the training runs, and ours (E9): the drawn body states and the
-generalisation grid."""
+generalisation grid; and E10's control rates."""
 
 from __future__ import annotations
 
@@ -112,3 +112,25 @@ class RenderParams:
         _check(self.before_push_s >= 0, "before_push_s", "must be >= 0")
         _check(self.camera_distance_m > 0, "camera_distance_m", "must be > 0")
         _check(2 <= self.gif_colors <= 256, "gif_colors", "must be in [2, 256]")
+
+
+@dataclass(frozen=True)
+class ControlRateParams:
+    """E10 (ours): the push of push.* at control rates above the paper's 5 Hz. Every rate
+    keeps the base rate's seconds: collection time per body state, how fast a command may
+    change per second, training windows, standing time and trial length
+    (:func:`dpmpbkit.stages.e10_control_rate.rate_setting`)."""
+
+    periods_s: tuple[float, ...]  # control periods; the first is robot.control_period_s (E1-E9's)
+    long_horizon_steps: tuple[int, ...]  # per period: N_step of the long-horizon DPMPB
+    trials: int  # push trials per rate and controller
+    train_epochs: tuple[int, ...]  # per period: training epochs of that rate's model
+
+    def __post_init__(self):
+        _check(len(self.periods_s) >= 1, "periods_s", "needs at least one period")
+        _check(all(p > 0 for p in self.periods_s), "periods_s", "must be > 0")
+        _check(len(set(self.periods_s)) == len(self.periods_s), "periods_s", "must differ")
+        for name in ("long_horizon_steps", "train_epochs"):
+            _check(len(getattr(self, name)) == len(self.periods_s), name, "needs one value per period of periods_s")
+            _check(all(n >= 1 for n in getattr(self, name)), name, "must be >= 1")
+        _check(self.trials >= 1, "trials", "must be >= 1")

@@ -7,7 +7,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from .base import COLLECTION_METHODS, ConfigError, _check  # noqa: F401 (ConfigError re-exported)
-from .experiments import (DesignParams, DrawnStatesParams, GeneralisationParams, RenderParams,  # noqa: F401
+from .experiments import (ControlRateParams, DesignParams, DrawnStatesParams, GeneralisationParams, RenderParams,  # noqa: F401
                           ShoeExperimentParams,
                           TrainRunParams)
 
@@ -266,6 +266,7 @@ class Params:
     train_runs: dict[str, TrainRunParams]
     drawn_states: DrawnStatesParams
     generalisation: GeneralisationParams
+    control_rate: ControlRateParams
     render: RenderParams
 
     def __post_init__(self):
@@ -275,6 +276,13 @@ class Params:
                    f"{spec.data!r} is not a collection method of collect.methods, shoes nor drawn")
             _check(spec.open_loop_steps < self.train.sequence_length, f"train_runs.{run}.open_loop_steps",
                    f"must be < train.sequence_length ({self.train.sequence_length}): the rollout ends a window")
+        rates = self.control_rate.periods_s
+        _check(abs(rates[0] - self.robot.control_period_s) < 1e-12, "control_rate.periods_s",
+               f"the first period must be robot.control_period_s ({self.robot.control_period_s}): E1-E9's rate")
+        for period in rates:
+            n = period / self.robot.timestep_s
+            _check(abs(n - round(n)) < 1e-9, "control_rate.periods_s",
+                   f"{period} s is not a whole number of physics steps of {self.robot.timestep_s} s")
         for name, design in self.generalisation.designs.items():
             _check(design.run in self.train_runs, f"generalisation.designs.{name}.run",
                    f"{design.run!r} is not a run of train_runs")

@@ -1,11 +1,11 @@
 """Floor 5, the loops that drive the robot: :func:`drive` (the one robot-driving loop),
-and on it data collection, online adaptation of p and push tests. Imports config, seeding,
-io, robot, data and control; a model only reaches a loop inside the controller or online
+and on it data collection, online adaptation of p, push tests and the grid search of a PD
+on push trials. Imports config, seeding, io, robot, data, control and analysis's metrics; a model only reaches a loop inside the controller or online
 adapter it is handed."""
 
 from .adaptation import adapt_online
 from .collection import collect
 from .driver import drive
-from .push import PushRecord, push_test
+from .push import PushRecord, push_test, tune_pd
 
-__all__ = ["drive", "collect", "adapt_online", "push_test", "PushRecord"]
+__all__ = ["drive", "collect", "adapt_online", "push_test", "PushRecord", "tune_pd"]

@@ -10,14 +10,16 @@ differ by seeded sensor noise and push phase.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
+from ..analysis.metrics import zmp_error
 from ..config import PushParams, RobotParams, ShoeParams
-from ..control import check_controller
+from ..control import PDController, check_controller
 from ..io import read_npz, write_npz
 from ..robot import ZMP, BodyState, Humanoid
 from .driver import drive
@@ -130,3 +132,23 @@ def push_test(
                       np.array(diverged, dtype=bool),
                       info={"period_s": robot.control_period_s, "force_n": force_n, "duration_s": duration_s,
                             "link": link, "body": body.name})
+
+
+def tune_pd(robot: RobotParams, shoes: dict[str, ShoeParams], push: PushParams, body: BodyState, seed: int,
+            progress: bool = True) -> dict:
+    """The strongest PD we can honestly make: grid search of (K_P, K_D) on push trials of their own seed.
+
+    Returns the best gains (fewest falls, then lowest mean E_z) and the table of every pair.
+    """
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
+
+    period = robot.control_period_s
+    table = []
+    for kp, kd in tqdm(list(itertools.product(push.pd_tuning_kp, push.pd_tuning_kd)), desc="tune PD",
+                       disable=not progress):
+        rec = push_test(robot, shoes, push, body, lambda: PDController(kp, kd, period), push.force_n,
+                        push.pd_tuning_trials, push.steps, seed)
+        table.append({"kp": kp, "kd": kd, "E_z": float(zmp_error(rec.s, rec.z_offset, rec.fall_step).mean()),
+                      "falls": rec.falls})
+    best = min(table, key=lambda r: (r["falls"], r["E_z"]))
+    return {"kp": best["kp"], "kd": best["kd"], "tuning_E_z": best["E_z"], "table": table}

@@ -9,17 +9,16 @@ E7: the Proposed model under the loss weightings of ``push.cost_variants``.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..analysis.metrics import push_metrics, zmp_error
+from ..analysis.metrics import push_metrics
 from ..config import CollectParams, ControlParams, OnlineParams, PushParams, RobotParams, ShoeParams
 from ..control import HoldController, PDController, dpmpb_controller_factory
 from ..io import write_json
-from ..loops import PushRecord, adapt_online, push_test
+from ..loops import PushRecord, adapt_online, push_test, tune_pd
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import cost_variant_run, push_run_groups, wrong_pb_run
 from ..robot import TENSION, BodyState
@@ -33,26 +32,6 @@ class PushResult:
     derived: dict  # the tuned PD's gains and search table, the wrong PBs of E6
     groups: dict[str, list[str]]  # E5 / E6 / E7 -> runs
     control_period_s: float
-
-
-def tune_pd(robot: RobotParams, shoes: dict[str, ShoeParams], push: PushParams, body: BodyState, seed: int,
-            progress: bool = True) -> dict:
-    """The strongest PD we can honestly make: grid search of (K_P, K_D) on push trials of their own seed.
-
-    Returns the best gains (fewest falls, then lowest mean E_z) and the table of every pair.
-    """
-    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
-
-    period = robot.control_period_s
-    table = []
-    for kp, kd in tqdm(list(itertools.product(push.pd_tuning_kp, push.pd_tuning_kd)), desc="tune PD",
-                       disable=not progress):
-        rec = push_test(robot, shoes, push, body, lambda: PDController(kp, kd, period), push.force_n,
-                        push.pd_tuning_trials, push.steps, seed)
-        table.append({"kp": kp, "kd": kd, "E_z": float(zmp_error(rec.s, rec.z_offset, rec.fall_step).mean()),
-                      "falls": rec.falls})
-    best = min(table, key=lambda r: (r["falls"], r["E_z"]))
-    return {"kp": best["kp"], "kd": best["kd"], "tuning_E_z": best["E_z"], "table": table}
 
 
 def controllers(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams,

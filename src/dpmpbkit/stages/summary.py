@@ -1,5 +1,5 @@
 """The study at a glance (metrics/summary.json): a dozen headline numbers read from the
-metric files of E1-E9, and the claims of this run's seed (the table over seeds is
+metric files of E1-E10, and the claims of this run's seed (the table over seeds is
 ``python -m dpmpbkit claims``)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from ..analysis.claims import ClaimRow, evaluate_claims
 from ..io import read_json, write_json
 
 # the metric files the claims read (metrics/<name>.json)
-METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation")
+METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation", "control_rate")
 E5_CONTROLLERS = ("none", "pd_tuned", "proposed")  # E5's E_z of the baselines and the paper's model
 
 
@@ -43,6 +43,9 @@ def run(metrics_dir: str | Path, methods, wrong_pb_states_deg, designs) -> Summa
     e9 = m["generalisation"]["summary"]
     summary["E9_ratio_to_none"] = {"pd_tuned": e9["pd_tuned"]["mean_ratio"],
                                    **{f"{d}_online": e9[f"{d}_online"]["mean_ratio"] for d in designs}}
+    e10 = m["control_rate"]["summary"]
+    summary["E10_E_z_integral_ms"] = {f"{rate}_{run}": ez[e10["best_dpmpb"][rate] if run == "dpmpb" else run]
+                                      for rate, ez in e10["E_z_integral_ms"].items() for run in ("none", "pd_tuned", "dpmpb")}
     claims = evaluate_claims([m], wrong_pb_states_deg)
     measured = [c for c in claims if c.seeds]
     summary["claims"] = {"held": sum(c.held == c.seeds for c in measured), "measured": len(measured)}

@@ -1,0 +1,63 @@
+"""E10's figure: balance control at several control rates (ours)."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+LABELS = {"none": r"None ($\theta^{ref}$ = 0)", "pd_tuned": "PD tuned at this rate", "dpmpb": "DPMPB, the paper's $N_{step}$",
+          "dpmpb_long": "DPMPB, long horizon"}
+COLORS = {"none": "0.45", "pd_tuned": "tab:green", "dpmpb": "tab:blue", "dpmpb_long": "tab:red"}
+
+
+def _label(run: str, row: dict) -> str:
+    if run.startswith("dpmpb"):
+        n = row["horizons"][run]
+        return f"DPMPB, $N_{{step}}$ = {n} ({n * row['period_s']:.2g} s)"
+    return LABELS[run]
+
+
+def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.ndarray]]):
+    """Top: z_x - offset after the push (trial 1, measured every 10 ms) per rate and controller. Bottom: the time
+    integral of |z_x - offset| (mean and standard deviation over trials; a cross: a trial
+    fell) per controller over the rate."""
+    names = list(rates)
+    fig = plt.figure(figsize=(3.2 * len(names), 7.0), layout="constrained")
+    grid = fig.add_gridspec(2, max(len(names), 2), height_ratios=[1.0, 1.1])
+    first = None
+    for i, name in enumerate(names):
+        row = rates[name]
+        ax = fig.add_subplot(grid[0, i], sharey=first)
+        first = first or ax
+        for run, z in traces[name].items():
+            ax.plot(np.arange(len(z)) * 0.01, z * 100, color=COLORS[run], lw=1.0, label=_label(run, row))
+        ax.axhline(0.0, color="0.8", lw=0.6)
+        ax.set_title(f"{row['rate_hz']:.3g} Hz (period {row['period_s'] * 1e3:.0f} ms)")
+        ax.set_xlabel("time after the push starts [s]")
+        if i == 0:
+            ax.set_ylabel(r"$z_x$ − offset [cm], trial 1 (every 10 ms)")
+        ax.legend(fontsize=6.5, loc="upper right")
+    ax = fig.add_subplot(grid[1, :])
+    hz = [rates[n]["rate_hz"] for n in names]
+    for run in LABELS:
+        pts = [(rates[n]["rate_hz"], rates[n]["runs"][run]) for n in names if run in rates[n]["runs"]]
+        if not pts:
+            continue
+        x = np.array([p[0] for p in pts])
+        y = np.array([p[1]["E_z_integral_ms"] for p in pts])
+        e = np.array([p[1]["E_z_integral_ms_std"] for p in pts])
+        ax.errorbar(x, y, yerr=e, color=COLORS[run], marker="o", ms=4, capsize=3, label=LABELS[run])
+        fell = [p[0] for p in pts if p[1]["falls"]]
+        ax.plot(fell, [rates[n]["runs"][run]["E_z_integral_ms"] for n in names
+                       if run in rates[n]["runs"] and rates[n]["runs"][run]["falls"]], "x", color=COLORS[run], ms=9)
+    ax.set_xscale("log")
+    ax.set_xticks(hz, [f"{h:.3g}" for h in hz])
+    ax.set_xlabel("control rate [Hz]")
+    ax.set_ylabel(r"$\int |z_x - z_x^{offset}|\,dt$ over 6 s [m s]")
+    trials = rates[names[0]]["runs"]["none"]["trials"]
+    ax.set_title(f"E_z as a time integral ({trials} trials, mean ± sd; × a fall)")
+    ax.legend(fontsize=7)
+    return fig

@@ -1,0 +1,162 @@
+"""E10 (ours): balance control at control rates above the paper's 5 Hz.
+
+The paper's limitation section: the iterative backpropagation limits control to about
+15 Hz, 15 Hz was not much different from 5 Hz, and about 100 Hz would respond faster to
+a disturbance, while prediction errors accumulate and a long horizon is needed at a high
+rate. At every period of ``control_rate.periods_s`` the study keeps its seconds
+(:func:`rate_setting`): 60 s of Proposed collection per body state of E1 with the command
+changing as fast per second as at the base rate, a Proposed model trained on it (windows
+of the same seconds; the base rate reuses E1/E2's data and model), and the push of
+``push.*`` at (0, 0) on seeded trials met by every controller of that rate: None, a PD
+tuned at that rate (E5's grid search; the base rate reuses E5's), and DPMPB with the
+trained p of (0, 0) at N_step = 6 and at the long horizon. E_z is compared as the time
+integral of |z_x - z_x offset| (m s); at the base rate the paper's per-step sum is E5's.
+The controller's wall time per step at each setting is a benchmark
+(``python -m dpmpbkit bench control --rate``), not a result here: results repeat to the byte.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.metrics import ZMP_BOUND_M, push_metrics
+from ..config import (CollectParams, ControlParams, ControlRateParams, PushParams, RobotParams, ShoeParams, TrainParams,
+                      rate_setting)
+from ..control import HoldController, PDController, dpmpb_controller_factory
+from ..io import read_json, write_json
+from ..loops import push_test, tune_pd
+from ..model import TrainedModel
+from ..names import rate_model_run, rate_name
+from ..robot import TENSION, BodyState
+from ..seeding import stream_seed
+
+
+MEASURE_PERIOD_S = 0.01  # z_x is measured every 10 ms at every control rate, for E_z as a time integral
+
+
+class _FineZmp:
+    """Records the noise-free z_x every ``every`` physics steps of each trial (the push
+    test's ``on_trial_start``), from the first standing step; the robot's physics is the same."""
+
+    def __init__(self, every: int):
+        self.every, self.traces = every, []
+
+    def attach(self, humanoid, trial: int) -> None:
+        trace: list = []
+        self.traces.append(trace)
+        humanoid.frame_every_steps = self.every
+        humanoid.frame_hook = lambda: trace.append(float(humanoid.zmp_true()[0]))
+
+
+def integral_zmp_error(traces: list, standing_s: float, after_s: float) -> np.ndarray:
+    """Per trial, the time integral (m s) of |z_x - z_x offset| over ``after_s`` seconds after
+    the standing steps, from z_x measured every MEASURE_PERIOD_S (offset: its mean while
+    standing); after a fall, as E_z does, every sample counts the ZMP bound."""
+    n_stand, n_after = int(round(standing_s / MEASURE_PERIOD_S)), int(round(after_s / MEASURE_PERIOD_S))
+    out = []
+    for trace in traces:
+        z = np.asarray(trace, dtype=float)
+        err = np.abs(z[n_stand:n_stand + n_after] - z[:n_stand].mean())
+        err = np.concatenate([err, np.full(n_after - len(err), ZMP_BOUND_M)])
+        out.append(np.where(np.isfinite(err), err, ZMP_BOUND_M).sum() * MEASURE_PERIOD_S)
+    return np.array(out)
+
+
+@dataclass
+class ControlRateResult:
+    rates: dict[str, dict]  # rate name -> period, horizons, tuned gains, per controller metrics
+    traces: dict[str, dict[str, np.ndarray]]  # rate name -> controller -> z_x - offset every 10 ms, trial 1
+    summary: dict
+
+
+def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_params: CollectParams, train: TrainParams,
+        control: ControlParams, push: PushParams, rate: ControlRateParams, model_dir: str | Path,
+        control_setup_path: str | Path, progress: bool = True) -> ControlRateResult:
+    """E10: every controller at every rate, with the Proposed model of each rate from
+    ``model_dir`` (E2's proposed.pt at the base rate, :func:`~dpmpbkit.names.rate_model_run`
+    at the others) and, at the base rate, E5's tuned PD (``control_setup_path``)."""
+    import torch
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
+
+    torch.set_num_threads(1)
+    model_paths = [Path(model_dir) / f"{'proposed' if i == 0 else rate_model_run(p)}.pt" for i, p in enumerate(rate.periods_s)]
+    body = BodyState(push.body_state_deg[0], push.body_state_deg[1], 0.0, collect_params.shoe)
+    rates, traces = {}, {}
+    for index, path in enumerate(tqdm(model_paths, desc="E10 control rates", disable=not progress)):
+        setting = rate_setting(index, robot, collect_params, train, push, rate)
+        name, period = rate_name(setting.period_s), setting.period_s
+        if index == 0:
+            tuned = read_json(control_setup_path)["pd_tuned"]
+        else:
+            tuned = tune_pd(setting.robot, shoes, setting.push, body, stream_seed(seed, "rate_pd_tuning", index),
+                            progress=False)
+        trained = TrainedModel.load(path)
+        pb = trained.pb_of(push.body_state_deg)
+        controllers = {"none": HoldController, "pd_tuned": lambda: PDController(tuned["kp"], tuned["kd"], period)}
+        horizons = {"dpmpb": control.n_step}  # the paper's N_step, and the long horizon where it differs
+        if setting.long_horizon_steps != control.n_step:
+            horizons["dpmpb_long"] = setting.long_horizon_steps
+        for run_name, n_step in horizons.items():
+            controllers[run_name] = dpmpb_controller_factory(trained.model, pb,
+                                                             dataclasses.replace(control, n_step=n_step))
+        trial_seed = stream_seed(seed, "push_trials") if index == 0 else stream_seed(seed, "rate_push", index)
+        row = {"period_s": period, "rate_hz": 1.0 / period, "horizons": horizons,
+               "pd_tuned": {"kp": tuned["kp"], "kd": tuned["kd"]}, "runs": {}}
+        traces[name] = {}
+        for run_name, factory in controllers.items():
+            fine = _FineZmp(int(round(MEASURE_PERIOD_S / robot.timestep_s)))
+            rec = push_test(setting.robot, shoes, setting.push, body, factory, push.force_n, setting.push.trials,
+                            setting.push.steps, trial_seed, on_trial_start=fine.attach)
+            m = push_metrics(rec, TENSION)  # E_z: the paper's sum over control steps
+            standing_s, after_s = setting.push.standing_steps * period, setting.push.steps * period
+            ez = integral_zmp_error(fine.traces, standing_s, after_s)
+            m.update({"E_z_integral_ms": float(ez.mean()), "E_z_integral_ms_std": float(ez.std())})
+            row["runs"][run_name] = m
+            first = np.asarray(fine.traces[0], dtype=float)
+            n_stand = int(round(standing_s / MEASURE_PERIOD_S))
+            traces[name][run_name] = first[n_stand:] - first[:n_stand].mean()
+        rates[name] = row
+    return ControlRateResult(rates, traces, summarise(rates))
+
+
+def _clearly_below(a: dict, b: dict) -> bool:
+    n = min(a["trials"], b["trials"])
+    return b["E_z_integral_ms"] - a["E_z_integral_ms"] > 2.0 * np.sqrt(
+        (a["E_z_integral_ms_std"] ** 2 + b["E_z_integral_ms_std"] ** 2) / n)
+
+
+def best_dpmpb(row: dict) -> str:
+    """The DPMPB run of a rate with the lower integral E_z."""
+    return min((r for r in row["runs"] if r.startswith("dpmpb")), key=lambda r: row["runs"][r]["E_z_integral_ms"])
+
+
+def summarise(rates: dict[str, dict]) -> dict:
+    """Per rate: the integral E_z of every controller and which DPMPB horizon did better; C11's
+    comparison: the best DPMPB at the fastest rate against DPMPB at the base rate."""
+    names = list(rates)
+    base, fast = rates[names[0]], rates[names[-1]]
+    fast_best, base_best = best_dpmpb(fast), best_dpmpb(base)
+    return {
+        "E_z_integral_ms": {n: {r: m["E_z_integral_ms"] for r, m in row["runs"].items()} for n, row in rates.items()},
+        "falls": {n: {r: m["falls"] for r, m in row["runs"].items()} for n, row in rates.items()},
+        "best_dpmpb": {n: best_dpmpb(row) for n, row in rates.items()},
+        "fastest_dpmpb_clearly_below_base": bool(_clearly_below(fast["runs"][fast_best], base["runs"][base_best])),
+        "fastest_pd_clearly_below_base": bool(_clearly_below(fast["runs"]["pd_tuned"], base["runs"]["pd_tuned"])),
+    }
+
+
+def figures(result: ControlRateResult) -> dict:
+    from ..analysis.plotting_rate import plot_control_rate
+
+    return {"sim_control_rate": plot_control_rate(result.rates, result.traces)}
+
+
+def save(result: ControlRateResult, metrics_path: str | Path, figure_path: str | Path) -> None:
+    from ..analysis.plotting import save_figure
+
+    write_json(metrics_path, {"rates": result.rates, "summary": result.summary})
+    save_figure(figures(result)["sim_control_rate"], figure_path)
