@@ -165,7 +165,8 @@ control_rate:                         # E10 (ours): the push of push.* at (0, 0)
   periods_s: [0.2, 0.066, 0.02, 0.01] # 5, 15.2, 50, 100 Hz (whole numbers of 2 ms physics steps); the first is E1-E9's
   long_horizon_steps: [6, 18, 60, 24] # N_step covering the paper's 1.2 s (6, 18, 60, 120), or the longest whose
                                       #   control step fits in half the period on one core (bench control --rate)
-  train_epochs: [300, 300, 300, 300]  # per rate: epochs of that rate's Proposed model (E2's at 5 Hz)
+  train_epochs: [300, 300, 200, 120]  # per rate: epochs of its Proposed model (E2's 300 at 5 Hz; fewer at 50, 100 Hz
+                                      #   so that each model trains in <= 3 min on one core: README)
   trials: 5
 
 render:                               # the clips of a push trial (render stage and command; ours)

@@ -109,7 +109,7 @@ def test_metric_files_have_the_named_keys(pipeline):
     assert all(len(s["online_pb"]["ours"]) == 2 for s in states)
     rates = read("control_rate")
     names = [rate_name(p) for p in PARAMS.control_rate.periods_s]
-    assert list(rates["rates"]) == names == list(rates["summary"]["E_z_integral_ms"])
+    assert set(rates["rates"]) == set(names) == set(rates["summary"]["E_z_integral_ms"])
     assert set(rates["rates"]["5hz"]["runs"]) == {"none", "pd_tuned", "dpmpb"}  # N_step 3 = the long horizon there
     assert set(rates["rates"]["100hz"]["runs"]) == {"none", "pd_tuned", "dpmpb", "dpmpb_long"}
     for row in rates["rates"].values():

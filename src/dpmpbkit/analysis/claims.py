@@ -176,7 +176,7 @@ def _rate_claim(runs: list[dict]) -> ClaimRow:
     if not measured:
         return ClaimRow(text, paper, "not measured", 0, 0)
     parts = []
-    for rate in measured[0]["rates"]:
+    for rate in sorted(measured[0]["rates"], key=lambda r: measured[0]["rates"][r]["rate_hz"]):  # JSON sorts keys
         ez = [m["summary"]["E_z_integral_ms"][rate] for m in measured]
         best = [e[m["summary"]["best_dpmpb"][rate]] for e, m in zip(ez, measured)]
         parts.append(f"{rate}: DPMPB {_ms(best)}, PD {_ms([e['pd_tuned'] for e in ez])}, None {_ms([e['none'] for e in ez])}")
