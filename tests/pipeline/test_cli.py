@@ -25,6 +25,7 @@ def tiny(params_dict, tmp_path_factory):
     data["robot"] = dict(data["robot"], settle_s=0.5)
     data["collect"] = dict(data["collect"], steps_per_state=12, spine_pitch_deg=[0.0], ankle_offset_deg=[0.0, 5.0])
     data["train"] = dict(data["train"], epochs=1, sequence_length=4, window_stride=2, holdout_block=4)
+    data["train_runs"] = dict(data["train_runs"], ours=dict(data["train_runs"]["ours"], open_loop_steps=2))
     data["control"] = dict(data["control"], n_epoch=1, n_step=3)
     (work / "params.yaml").write_text(yaml.safe_dump(data))
     assert run("collect", "proposed", "--out", "d.npz", "--quiet", cwd=work)[0] == 0
