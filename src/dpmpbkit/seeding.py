@@ -59,6 +59,14 @@ def collection_key(method_index: int, experiment: str) -> int:
     return STREAMS[base] + method_index
 
 
+def rate_collection_key(method_index: int, rate_index: int) -> int:
+    """The stream key of E10's collection at control rate ``rate_index`` (1 onwards; the base
+    rate reuses E1's): 1000 + 10 x the rate's index + the method's index."""
+    if rate_index < 1 or not 0 <= method_index < 10:
+        raise ValueError(f"rate index {rate_index} (>= 1) or method index {method_index} (0-9) out of range")
+    return STREAMS["collect_rate"] + 10 * rate_index + method_index
+
+
 def child_seeds(seed: int | np.random.SeedSequence, n: int) -> list[int]:
     """``n`` independent integer seeds spawned from ``seed`` (e.g. robot noise and command policy)."""
     parent = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)

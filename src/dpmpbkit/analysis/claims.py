@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..names import cost_variant_run, shoe_state_key, wrong_pb_run
+from .metrics import clearly_below
 
 
 @dataclass
@@ -71,9 +72,7 @@ def _clearly_greater(runs: list[dict], a: str, b: str, metric: str = "E_z") -> n
         ra, rb = _get(run, f"control/{a}"), _get(run, f"control/{b}")
         if ra is None or rb is None or metric not in ra or metric not in rb:
             continue
-        sa, sb = ra.get(f"{metric}_std", 0.0), rb.get(f"{metric}_std", 0.0)
-        n = min(ra.get("trials", 1), rb.get("trials", 1))
-        out.append(ra[metric] - rb[metric] > 2.0 * np.sqrt((sa**2 + sb**2) / n))
+        out.append(clearly_below(rb, ra, metric))
     return np.array(out, dtype=bool)
 
 
@@ -221,8 +220,7 @@ def _shoe_claim(runs: list[dict]) -> ClaimRow:
         better = []
         for state, row in s.get("pushes", {}).items():
             a, b = row["none"], row["proposed"]
-            n = min(a.get("trials", 1), b.get("trials", 1))
-            better.append(a["E_z"] - b["E_z"] > 2.0 * np.sqrt((a["E_z_std"] ** 2 + b["E_z_std"] ** 2) / n))
+            better.append(clearly_below(b, a))
         held += int(sil > 0.25 and hw == "Hard-Bare" and all(approach) and len(better) > 0 and all(better))
         parts.append((sil, hw, sum(approach), len(approach), s.get("pushes", {}), s.get("silhouette_by_sole", np.nan)))
     if not measured:

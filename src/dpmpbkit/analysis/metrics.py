@@ -83,3 +83,11 @@ def push_metrics(record, tension: slice) -> dict:
     return {"E_z": float(ez.mean()), "E_z_std": float(ez.std()), "E_f": tension_change(record.s, tension),
             "E_f_std": float(np.std(ef_trials)), "falls": record.falls, "diverged": int(np.sum(record.diverged)),
             "trials": int(len(record.s))}
+
+
+def clearly_below(a: dict, b: dict, metric: str = "E_z") -> bool:
+    """Whether a's ``metric`` is below b's by more than twice the standard error of the
+    difference (from the spread over trials: ``<metric>_std`` and ``trials`` of each, as
+    :func:`push_metrics` gives them): the study's test of a gap between two controllers."""
+    n = min(a["trials"], b["trials"])
+    return bool(b[metric] - a[metric] > 2.0 * np.sqrt((a[f"{metric}_std"] ** 2 + b[f"{metric}_std"] ** 2) / n))

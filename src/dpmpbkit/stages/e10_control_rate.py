@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.metrics import ZMP_BOUND_M, push_metrics
+from ..analysis.metrics import ZMP_BOUND_M, clearly_below, push_metrics
 from ..config import (CollectParams, ControlParams, ControlRateParams, PushParams, RobotParams, ShoeParams, TrainParams,
                       rate_setting)
 from ..control import HoldController, PDController, dpmpb_controller_factory
@@ -123,11 +123,6 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
     return ControlRateResult(rates, traces, summarise(rates))
 
 
-def _clearly_below(a: dict, b: dict) -> bool:
-    n = min(a["trials"], b["trials"])
-    return b["E_z_integral_ms"] - a["E_z_integral_ms"] > 2.0 * np.sqrt(
-        (a["E_z_integral_ms_std"] ** 2 + b["E_z_integral_ms_std"] ** 2) / n)
-
 
 def best_dpmpb(row: dict) -> str:
     """The DPMPB run of a rate with the lower integral E_z."""
@@ -144,8 +139,10 @@ def summarise(rates: dict[str, dict]) -> dict:
         "E_z_integral_ms": {n: {r: m["E_z_integral_ms"] for r, m in row["runs"].items()} for n, row in rates.items()},
         "falls": {n: {r: m["falls"] for r, m in row["runs"].items()} for n, row in rates.items()},
         "best_dpmpb": {n: best_dpmpb(row) for n, row in rates.items()},
-        "fastest_dpmpb_clearly_below_base": bool(_clearly_below(fast["runs"][fast_best], base["runs"][base_best])),
-        "fastest_pd_clearly_below_base": bool(_clearly_below(fast["runs"]["pd_tuned"], base["runs"]["pd_tuned"])),
+        "fastest_dpmpb_clearly_below_base": clearly_below(fast["runs"][fast_best], base["runs"][base_best],
+                                                          "E_z_integral_ms"),
+        "fastest_pd_clearly_below_base": clearly_below(fast["runs"]["pd_tuned"], base["runs"]["pd_tuned"],
+                                                       "E_z_integral_ms"),
     }
 
 

@@ -18,7 +18,7 @@ from ..loops import collect
 from ..model import TrainedModel, evaluate, train_dpmpb
 from ..names import rate_model_run
 from ..robot import sim_body_states
-from ..seeding import STREAMS, stream_seed
+from ..seeding import rate_collection_key, stream_seed
 
 
 @dataclass
@@ -42,7 +42,7 @@ def run(index: int, seed: int, robot: RobotParams, shoes: dict[str, ShoeParams],
     setting = rate_setting(index, robot, collect_params, train, push, rate)
     method = COLLECTION_METHODS.index("proposed")
     data = collect("proposed", sim_body_states(setting.collect), setting.robot, shoes, setting.collect, seed,
-                   STREAMS["collect_rate"] + 10 * index + method, progress=progress)
+                   rate_collection_key(method, index), progress=progress)
     torch.set_num_threads(1)
     t0 = time.perf_counter()
     result = train_dpmpb(data, model, setting.train, seed=stream_seed(seed, "rate_train", index), progress=progress)
