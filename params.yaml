@@ -154,11 +154,13 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
   gate_pulse_rad: 0.005               # and hold when the model's predicted z_x response to a one-step pulse of
   gate_pulse_min_correlation: 0.8     #   this theta_ref correlates below this with its response at the trained
                                       #   states (chosen on seed 0 from 0.8 / 0.85 / 0.9 / 0.95, README)
-  designs:                            # name: the training run whose model is used, validity gate on/off
-    paper: {run: proposed, gate: false}   # E1/E2 as the paper ran them (3 x 3 grid of body states)
-    paper_gated: {run: proposed, gate: true}   # ablation: the paper's model with our validity gate
-    drawn: {run: ours, gate: false}       # ablation: our drawn body states and open-loop training, no gate
-    ours: {run: ours, gate: true}         # ours: drawn body states (drawn_states), open-loop training, the gate
+  designs:                            # name: the training run whose model is used, validity gate on/off, and
+                                      #   what acts while the gate holds (none: theta_ref = 0; pd_tuned: E5's PD)
+    paper: {run: proposed, gate: false, fallback: none}   # E1/E2 as the paper ran them (3 x 3 grid of body states)
+    paper_gated: {run: proposed, gate: true, fallback: none}   # ablation: the paper's model with our validity gate
+    drawn: {run: ours, gate: false, fallback: none}       # ablation: our drawn body states and open-loop training, no gate
+    ours: {run: ours, gate: true, fallback: none}         # ours: drawn body states (drawn_states), open-loop training, the gate
+    ours_pd_fallback: {run: ours, gate: true, fallback: pd_tuned}   # ours, the tuned PD acting where the gate holds
   workers: 2                          # processes running body states in parallel
 
 control_rate:                         # E10 (ours): the push of push.* at (0, 0) at higher control rates

@@ -52,6 +52,9 @@ def test_params_yaml_is_valid_and_typed(params):
         ("train_runs.ours.open_loop_steps", -1, "train_runs.ours.open_loop_steps: must be >= 0"),
         ("train_runs.ours.open_loop_steps", 20, "train_runs.ours.open_loop_steps: must be < train.sequence_length"),
         ("shoe_experiment.online_tests", ["Soft-Pink/X"], "shoe_experiment.online_tests"),
+        ("generalisation.designs.ours.fallback", "pd1", "generalisation.designs.ours.fallback: unknown fallback 'pd1'"),
+        ("generalisation.designs.drawn.fallback", "pd_tuned",
+         "generalisation.designs.drawn.fallback: a fallback needs the gate"),
     ],
 )
 def test_bad_value_is_an_error_naming_the_key(params_dict, path, value, message):

@@ -52,6 +52,29 @@ def test_the_gate_holds_while_the_model_misses_and_tells_the_controller():
     assert u == 0.01 and not gate.holding
 
 
+def test_a_holding_gate_hands_over_to_its_fallback_which_then_runs_as_on_its_own():
+    """With a fallback (the tuned PD), a gate that holds applies the PD's command, and the PD's
+    commands are those it gives without the gate: it followed the standing steps too."""
+    from dpmpbkit.control import PDController
+
+    states = [np.array([z, 0.0]) for z in (0.0, 0.001, -0.002, 0.004, 0.012, 0.02, 0.005)]
+
+    def run(controller):
+        controller.reset(np.zeros(2))
+        for s in states[:3]:
+            controller.record(s, 0.0)
+        return [controller.act(s) for s in states[3:]]
+
+    alone = run(PDController(-0.3, 0.01, 0.2))
+    inner = Scripted(u=0.02, guess=0.05)  # a model that misses: the gate holds
+    gated = run(ValidityGate(inner, 0.015, 3, -0.025, 0.025, latch=True, fallback=PDController(-0.3, 0.01, 0.2)))
+    assert gated == alone and any(u != 0.0 for u in alone)
+    assert inner.applied_u == alone  # the model is told what was applied
+    good = Scripted(u=0.02, guess=0.0)  # a model that predicts well acts; the fallback is ignored
+    acting = ValidityGate(good, 0.015, 3, -0.025, 0.025, latch=True, fallback=PDController(-0.3, 0.01, 0.2))
+    assert run(acting) == [0.02] * 4
+
+
 def test_the_median_keeps_a_single_surprise_from_closing_the_gate():
     inner = Scripted(u=0.01, guess=0.0)
     gate = ValidityGate(inner, threshold_m=0.015, window=5, u_min=-0.025, u_max=0.025, latch=False)

@@ -23,8 +23,8 @@ def _label(run: str) -> str:
 
 def plot_generalisation(result):
     """Heat maps of E_z / E_z(None) (blue: better than holding still, red: worse; log colour
-    scale) per controller over (ankle offset, spine pitch); x marks falls, outlines or dots
-    the body states each design was trained on."""
+    scale) per controller over (ankle offset, spine pitch); x marks falls, h the states where
+    the validity gate held in a trial, outlines or dots the body states each design was trained on."""
     spines, offsets = result.grid
     runs = [r for r in result.states[0]["runs"] if r != "none"]
     cols = min(len(runs), 3)
@@ -48,7 +48,8 @@ def plot_generalisation(result):
         for i, sp in enumerate(spines):
             for j, off in enumerate(offsets):
                 m = index[(sp, off)]["runs"][run]
-                text = f"{ratio[i, j]:.2f}" + (f"\n×{m['falls']}" if m["falls"] else "")
+                held = m.get("gate_held_steps", 0) > 0  # the validity gate held (or handed over) in a trial
+                text = f"{ratio[i, j]:.2f}" + ("h" if held else "") + (f"\n×{m['falls']}" if m["falls"] else "")
                 ax.text(j, i, text, ha="center", va="center", fontsize=6.5,
                         color="white" if abs(np.log2(ratio[i, j])) > 1.2 else "black")
         design = run.rpartition("_")[0]
@@ -77,7 +78,7 @@ def plot_generalisation(result):
     ticks = np.array([-2, -1, 0, 1, 2])
     cbar.set_ticks(ticks)
     cbar.set_ticklabels([f"{2.0 ** t:g}" for t in ticks])
-    cbar.set_label(r"$E_z$ / $E_z$(None)  (outlined: trained states; ×n: falls)")
+    cbar.set_label(r"$E_z$ / $E_z$(None)  (outlined: trained states; ×n: falls; h: the gate held in a trial)")
     return fig
 
 

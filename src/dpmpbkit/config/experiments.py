@@ -36,13 +36,22 @@ class DrawnStatesParams:
             _check(lo < hi, name, "must be [low, high] with low < high")
 
 
+GATE_FALLBACKS = ("none", "pd_tuned")  # E9: the baselines a holding validity gate can hand over to
+
+
 @dataclass(frozen=True)
 class DesignParams:
-    """A training design compared in E9: the training run whose model is used, and whether
-    the validity gate (ours) guards its controller."""
+    """A training design compared in E9: the training run whose model is used, whether the
+    validity gate (ours) guards its controller, and what acts while the gate holds."""
 
     run: str
     gate: bool
+    fallback: str  # while the gate holds: "none" (theta_ref held at 0) or "pd_tuned" (E5's tuned PD)
+
+    def __post_init__(self):
+        _check(self.fallback in GATE_FALLBACKS, "fallback", f"unknown fallback {self.fallback!r}; "
+               f"choose from {GATE_FALLBACKS}")
+        _check(self.gate or self.fallback == "none", "fallback", "a fallback needs the gate (gate: true)")
 
 
 @dataclass(frozen=True)

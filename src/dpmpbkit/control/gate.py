@@ -5,7 +5,8 @@ does not know the body.
 prediction of each observed state (``predicted``, as :class:`GradientBalanceController`
 does). While the median |z_x error| of the last ``window`` predictions exceeds
 ``threshold_m``, it holds theta_ref at ``u_hold`` (the None baseline) instead of
-following the model; with ``latch`` the decision is taken once, at the first ``act``
+following the model (or, with a ``fallback`` controller, a named baseline such as the
+tuned PD, applies that controller's command); with ``latch`` the decision is taken once, at the first ``act``
 after a reset (from the steps recorded while standing), and kept for the trajectory.
 
 With a :class:`PulseCheck`, it also holds for the whole trajectory when, at that first
@@ -50,7 +51,7 @@ class ValidityGate:
     """A :class:`~dpmpbkit.control.Controller` around ``controller``; ``zmp_x_index``: z_x in s."""
 
     def __init__(self, controller, threshold_m: float, window: int, u_min: float, u_max: float, latch: bool,
-                 u_hold: float = 0.0, zmp_x_index: int = 0, pulse: PulseCheck | None = None):
+                 u_hold: float = 0.0, zmp_x_index: int = 0, pulse: PulseCheck | None = None, fallback=None):
         if not u_min <= u_hold <= u_max:
             raise ValueError(f"u_hold {u_hold} must lie in [u_min, u_max] = [{u_min}, {u_max}]")
         self.controller = controller
@@ -60,6 +61,7 @@ class ValidityGate:
         self.latch = bool(latch)
         self._latched: bool | None = None
         self.pulse = pulse
+        self.fallback = fallback  # None: hold u_hold; else a Controller that acts while the gate holds
         self._pulse_hold = self._started = False
         self.pulse_correlations: list[float] = []  # one per trajectory, with a PulseCheck
         self.held_steps = 0
@@ -86,6 +88,8 @@ class ValidityGate:
 
     def reset(self, z_ref) -> None:
         self.controller.reset(z_ref)
+        if self.fallback is not None:
+            self.fallback.reset(z_ref)
         self.errors.clear()
         self._latched = None
         self._pulse_hold = False
@@ -94,10 +98,14 @@ class ValidityGate:
 
     def record(self, s, u) -> None:
         self.controller.record(s, u)
+        if self.fallback is not None:
+            self.fallback.record(s, u)
         self._note(s)
 
     def act(self, s) -> float:
         u = float(self.controller.act(s))
+        # the fallback acts every step, so its memory (a PD's last error) is current when it takes over
+        u_fallback = None if self.fallback is None else float(self.fallback.act(s))
         if self.pulse is not None and not self._started:
             corr = response_correlation(self.controller.pulse_response(s, self.pulse.pulse_rad), self.pulse.reference)
             self.pulse_correlations.append(corr)
@@ -107,7 +115,7 @@ class ValidityGate:
             self._latched = self.holding  # from the steps before: the robot standing, undisturbed
         self._note(s)
         if self.holding:
-            applied = self.u_hold
+            applied = self.u_hold if u_fallback is None else u_fallback  # a named baseline: not clipped
             self.held_steps += 1
         else:
             applied = min(self.u_max, max(self.u_min, u))

@@ -2,7 +2,8 @@
 
 At every (spine, offset) of a grid, the push of ``push.*`` with: None, the tuned PD of E5,
 and for each training design (``generalisation.designs``: the paper's 3 x 3 grid, our
-drawn states) DPMPB with p found online in that state (from p = 0, then the push) and
+drawn states; the validity gate on or off, holding theta_ref = 0 or handing over to the
+tuned PD where it holds) DPMPB with p found online in that state (from p = 0, then the push) and
 DPMPB with the trained p of the nearest trained state. Every controller at a state meets
 the same seeded trials; the validity gate's pulse criterion compares with the model's
 response at its trained states (:func:`pulse_reference`). Also per state: the model's 1-step z_x error while standing (its
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.metrics import push_metrics
+from ..analysis.metrics import clearly_below, push_metrics
 from ..config import (CollectParams, ControlParams, GeneralisationParams, OnlineParams, PushParams, RobotParams,
                       ShoeParams)
 from ..control import GradientBalanceController, HoldController, PDController, PulseCheck, ValidityGate
@@ -73,13 +74,15 @@ def pulse_reference(trained, robot: RobotParams, shoes, control: ControlParams, 
 
 
 def _controller(model, pb, control: ControlParams, pulse: PulseCheck | None, g: GeneralisationParams,
-                collect: CollectParams, gates: list):
+                collect: CollectParams, gates: list, fallback=None):
+    """A factory of DPMPB controllers; with ``pulse``, inside the validity gate, which hands
+    over to ``fallback()`` (a baseline's factory) where it holds, if one is given."""
     def make():
         inner = GradientBalanceController(model, pb, control, STATE_LAYOUT)
         if pulse is None:
             return inner
         wrapped = ValidityGate(inner, g.gate_threshold_m, g.gate_window, collect.theta_min_rad, collect.theta_max_rad,
-                               g.gate_latch, pulse=pulse)
+                               g.gate_latch, pulse=pulse, fallback=None if fallback is None else fallback())
         gates.append(wrapped)
         return wrapped
     return make
@@ -103,24 +106,28 @@ def _state_job(job: tuple[int, float, float]) -> dict:
 
     period = robot.control_period_s
     kp, kd = c["pd_gains"]
+    baselines = {"none": None, "pd_tuned": lambda: PDController(kp, kd, period)}  # the gate's fallbacks
     row = {"spine_deg": spine, "offset_deg": offset, "runs": {"none": pushed(HoldController),
-                                                               "pd_tuned": pushed(lambda: PDController(kp, kd, period))},
+                                                               "pd_tuned": pushed(baselines["pd_tuned"])},
            "standing_z_error": {}, "online_pb": {}, "online_spread": {}, "trained": {}}
-    for name, (trained, pulse) in c["designs"].items():
-        ends = []
-        for r in range(g.online_repeats):
-            adapter = OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online)
-            path, _, _ = adapt_online(adapter, body, stream_seed(c["seed"], "generalisation_online", index, r),
-                                      online.control_steps, robot, shoes, collect)
-            ends.append(path[-1])
-        ends = np.array(ends)
+    online_ends: dict[str, np.ndarray] = {}  # per training run: the designs sharing a model share its online p
+    for name, (trained, pulse, fallback) in c["designs"].items():
+        if trained.run not in online_ends:
+            ends = []
+            for r in range(g.online_repeats):
+                adapter = OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online)
+                path, _, _ = adapt_online(adapter, body, stream_seed(c["seed"], "generalisation_online", index, r),
+                                          online.control_steps, robot, shoes, collect)
+                ends.append(path[-1])
+            online_ends[trained.run] = np.array(ends)
+        ends = online_ends[trained.run]
         row["online_pb"][name] = ends.tolist()
         row["online_spread"][name] = float(max(np.linalg.norm(a - b) for a in ends for b in ends))
         near = nearest_state_index(trained.grid, (spine, offset))
         row["trained"][name] = bool(np.allclose(trained.grid[near], (spine, offset)))
         for kind, pb in (("online", ends[0]), ("nearest", trained.pb[near])):
             gates: list = []
-            m = pushed(_controller(trained.model, pb, control, pulse, g, collect, gates))
+            m = pushed(_controller(trained.model, pb, control, pulse, g, collect, gates, baselines[fallback]))
             if pulse is not None:
                 m["gate_held_steps"] = int(sum(x.held_steps for x in gates))
                 m["gate_clipped_steps"] = int(sum(x.clipped_steps for x in gates))
@@ -134,12 +141,6 @@ def _state_job(job: tuple[int, float, float]) -> dict:
     return row
 
 
-def _clearly_below(a: dict, b: dict) -> bool:
-    """a's E_z below b's by more than twice the standard error of the difference."""
-    n = min(a["trials"], b["trials"])
-    return b["E_z"] - a["E_z"] > 2.0 * np.sqrt((a["E_z_std"] ** 2 + b["E_z_std"] ** 2) / n)
-
-
 def summarise(states: list[dict]) -> dict:
     """Per controller: mean and worst E_z / E_z(None), falls, and the states where it is
     clearly (> 2 SE) better or worse than None, and better than the tuned PD."""
@@ -150,9 +151,9 @@ def summarise(states: list[dict]) -> dict:
             "mean_ratio": float(np.mean(ratios)), "worst_ratio": float(np.max(ratios)),
             "falls": int(sum(s["runs"][name]["falls"] for s in states)),
             "diverged": int(sum(s["runs"][name]["diverged"] for s in states)),
-            "states_better_than_none": int(sum(_clearly_below(s["runs"][name], s["runs"]["none"]) for s in states)),
-            "states_worse_than_none": int(sum(_clearly_below(s["runs"]["none"], s["runs"][name]) for s in states)),
-            "states_better_than_pd": int(sum(_clearly_below(s["runs"][name], s["runs"]["pd_tuned"]) for s in states)),
+            "states_better_than_none": int(sum(clearly_below(s["runs"][name], s["runs"]["none"]) for s in states)),
+            "states_worse_than_none": int(sum(clearly_below(s["runs"]["none"], s["runs"][name]) for s in states)),
+            "states_better_than_pd": int(sum(clearly_below(s["runs"][name], s["runs"]["pd_tuned"]) for s in states)),
             "states": len(states),
         }
     for design in states[0]["online_spread"]:
@@ -181,7 +182,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     references = {run: pulse_reference(models[run], robot, shoes, control, push.standing_steps, g.gate_pulse_rad, seed)
                   for run in dict.fromkeys(d.run for d in g.designs.values() if d.gate)}
     designs = {name: (models[d.run], PulseCheck(references[d.run], g.gate_pulse_rad, g.gate_pulse_min_correlation)
-                      if d.gate else None) for name, d in g.designs.items()}
+                      if d.gate else None, d.fallback) for name, d in g.designs.items()}
     _CONTEXT.update(seed=seed, robot=robot, shoes=shoes, collect=collect, online=online, control=control, push=push,
                     g=g, designs=designs, pd_gains=(tuned["kp"], tuned["kd"]))
     jobs = [(i, sp, off) for i, (sp, off) in enumerate((sp, off) for sp in g.spine_pitch_deg
@@ -199,7 +200,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
                 states.append(row)
                 bar.update(1)
     bar.close()
-    trained_states = {name: trained.grid.tolist() for name, (trained, _) in designs.items()}
+    trained_states = {name: trained.grid.tolist() for name, (trained, _, _) in designs.items()}
     return GeneralisationResult(states, summarise(states), trained_states,
                                 (tuple(g.spine_pitch_deg), tuple(g.ankle_offset_deg)),
                                 {run: ref.tolist() for run, ref in references.items()})
