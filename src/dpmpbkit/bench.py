@@ -99,9 +99,11 @@ BENCH_JSON_KEYS = ("control_ms_median", "control_ms_p90", "control_warmup_s", "r
                    "online_update_ms_median")
 
 
-def bench_control(params, steps: int = 500, reference_steps: int = 20, control=None, model_path=None) -> dict:
+def bench_control(params, steps: int = 500, reference_steps: int = 20, control=None, model_path=None,
+                  online=None) -> dict:
     """The control step of the fast controller and of the paper-style reference (ms) at
-    ``control`` (default params.control), and one online PB update."""
+    ``control`` (default params.control), and one online PB update at ``online`` (default
+    params.online)."""
     import torch
 
     from .control import GradientBalanceController, ReferenceGradientController
@@ -111,6 +113,7 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20, control=N
     torch.set_num_threads(1)
     model, pb, data, source = _model_and_states(params, model_path)
     params = params if control is None else dataclasses.replace(params, control=control)
+    params = params if online is None else dataclasses.replace(params, online=online)
     s = data.s[len(data.s) // 3:]
     t0 = time.perf_counter()
     fast = GradientBalanceController(model, pb, params.control, STATE_LAYOUT)

@@ -5,7 +5,7 @@ import pytest
 import yaml
 
 from conftest import PARAMS, ROOT
-from dpmpbkit.config import rate_setting
+from dpmpbkit.config import rate_online, rate_setting
 from dpmpbkit.control import make_policy
 from dpmpbkit.names import rate_model_run, rate_name
 from dpmpbkit.stages.e10_control_rate import MEASURE_PERIOD_S, integral_zmp_error
@@ -29,6 +29,19 @@ def test_every_rate_keeps_the_base_rates_seconds():
         assert seconds(s.push.standing_steps, s.period_s) == pytest.approx(1.0, rel=0.02)
         assert (s.collect.theta_min_rad, s.collect.theta_max_rad) == (PARAMS.collect.theta_min_rad, PARAMS.collect.theta_max_rad)
         assert s.push.max_push_delay_s == PARAMS.push.max_push_delay_s  # the push's phase range, in seconds
+
+
+def test_online_adaptation_keeps_its_seconds_at_every_rate():
+    base = PARAMS.online
+    periods = PARAMS.control_rate.periods_s
+    assert rate_online(0, base, PARAMS.control_rate) == base
+    for i, period in enumerate(periods[1:], start=1):
+        o = rate_online(i, base, PARAMS.control_rate)
+        k = periods[0] / period
+        for n, n0 in ((o.n_max, base.n_max), (o.n_thre, base.n_thre), (o.online_steps, base.online_steps)):
+            assert n * period == pytest.approx(n0 * periods[0], rel=0.02)  # the same seconds of robot time
+        assert o.n_batch == o.n_max  # N_batch = N_max, as the paper
+        assert o.learning_rate * k == pytest.approx(base.learning_rate)  # k updates per base step: p moves as far per second
 
 
 def test_the_collection_command_spreads_as_fast_per_second_at_every_rate():

@@ -23,7 +23,7 @@ def _label(run: str, row: dict) -> str:
 def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.ndarray]]):
     """Top: z_x - offset after the push (trial 1, measured every 10 ms) per rate and controller. Bottom: the time
     integral of |z_x - offset| (mean and standard deviation over trials; a cross: a trial
-    fell) per controller over the rate."""
+    fell) per controller over the rate, both axes logarithmic."""
     names = list(rates)
     fig = plt.figure(figsize=(3.2 * len(names), 7.0), layout="constrained")
     grid = fig.add_gridspec(2, max(len(names), 2), height_ratios=[1.0, 1.1])
@@ -49,14 +49,17 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
         x = np.array([p[0] for p in pts])
         y = np.array([p[1]["E_z_integral_ms"] for p in pts])
         e = np.array([p[1]["E_z_integral_ms_std"] for p in pts])
-        ax.errorbar(x, y, yerr=e, color=COLORS[run], marker="o", ms=4, capsize=3, label=LABELS[run])
+        # log axis: a fall's E_z is 10-20 x the others'; the lower bar stops short of zero
+        ax.errorbar(x, y, yerr=(np.minimum(e, 0.9 * y), e), color=COLORS[run], marker="o", ms=4, capsize=3,
+                    label=LABELS[run])
         fell = [p[0] for p in pts if p[1]["falls"]]
         ax.plot(fell, [rates[n]["runs"][run]["E_z_integral_ms"] for n in names
                        if run in rates[n]["runs"] and rates[n]["runs"][run]["falls"]], "x", color=COLORS[run], ms=9)
     ax.set_xscale("log")
+    ax.set_yscale("log")
     ax.set_xticks(hz, [f"{h:.3g}" for h in hz])
     ax.set_xlabel("control rate [Hz]")
-    ax.set_ylabel(r"$\int |z_x - z_x^{offset}|\,dt$ over 6 s [m s]")
+    ax.set_ylabel(r"$\int |z_x - z_x^{offset}|\,dt$ over 6 s [m s], log scale")
     trials = rates[names[0]]["runs"]["none"]["trials"]
     ax.set_title(f"E_z as a time integral ({trials} trials, mean ± sd; × a fall)")
     ax.legend(fontsize=7)

@@ -9,7 +9,7 @@ the code converts to SI at the point of use.
 """
 
 from .loading import load_params, params_from_dict, read_params_dict
-from .rates import RateSetting, rate_setting
+from .rates import RateSetting, rate_online, rate_setting
 from .sections import (COLLECTION_METHODS, CollectParams, ConfigError, ControlParams, ControlRateParams, DesignParams, DrawnStatesParams,
                        GeneralisationParams, ModelParams, NoiseParams, OnlineParams, Params, PushParams, RenderParams,
                        RobotParams,
@@ -18,4 +18,4 @@ from .sections import (COLLECTION_METHODS, CollectParams, ConfigError, ControlPa
 __all__ = ["load_params", "params_from_dict", "read_params_dict", "ConfigError", "COLLECTION_METHODS", "Params", "RobotParams",
            "NoiseParams", "ShoeParams", "CollectParams", "ModelParams", "TrainParams", "TrainRunParams",
            "OnlineParams", "ControlParams", "PushParams", "ShoeExperimentParams", "DrawnStatesParams", "DesignParams",
-           "GeneralisationParams", "RenderParams", "ControlRateParams", "RateSetting", "rate_setting"]
+           "GeneralisationParams", "RenderParams", "ControlRateParams", "RateSetting", "rate_online", "rate_setting"]
