@@ -454,6 +454,7 @@ stages:
       - shoes.${collect.shoe}
       - collect
       - train
+      - online
       - control
       - push
       - control_rate

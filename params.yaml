@@ -170,6 +170,7 @@ control_rate:                         # E10 (ours): the push of push.* at (0, 0)
   train_epochs: [300, 300, 200, 120]  # per rate: epochs of its Proposed model (E2's 300 at 5 Hz; fewer at 50, 100 Hz
                                       #   so that each model trains in <= 3 min on one core: README)
   trials: 5
+  online_repeats: 3                   # online adaptations at (0, 0) per rate from p = 0 (buffer and updates in seconds)
 
 render:                               # the clips of a push trial (render stage and command; ours)
   width_px: 400

@@ -30,6 +30,7 @@ STREAMS = {
     "rate_train": 1100,  # E10: training of each rate's model (rate index)
     "rate_pd_tuning": 1200,  # E10: the PD tuning trials at each rate (rate index)
     "rate_push": 1300,  # E10: the push trials at each rate (rate index; the base rate uses push_trials)
+    "rate_online": 1400,  # E10: the online adaptations at each rate (rate index, repeat)
     "generalisation_pulse": 910,  # E9: standing at each trained state for the gate's reference pulse response
 }
 

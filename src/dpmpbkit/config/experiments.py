@@ -127,13 +127,14 @@ class RenderParams:
 class ControlRateParams:
     """E10 (ours): the push of push.* at control rates above the paper's 5 Hz. Every rate
     keeps the base rate's seconds: collection time per body state, how fast a command may
-    change per second, training windows, standing time and trial length
-    (:func:`dpmpbkit.stages.e10_control_rate.rate_setting`)."""
+    change per second, training windows, standing time, trial length and the online update's
+    buffer (:func:`dpmpbkit.config.rate_setting`, :func:`dpmpbkit.config.rate_online`)."""
 
     periods_s: tuple[float, ...]  # control periods; the first is robot.control_period_s (E1-E9's)
     long_horizon_steps: tuple[int, ...]  # per period: N_step of the long-horizon DPMPB
     trials: int  # push trials per rate and controller
     train_epochs: tuple[int, ...]  # per period: training epochs of that rate's model
+    online_repeats: int  # per rate: online adaptations from p = 0 at the push's body state, different seeds
 
     def __post_init__(self):
         _check(len(self.periods_s) >= 1, "periods_s", "needs at least one period")
@@ -143,3 +144,4 @@ class ControlRateParams:
             _check(len(getattr(self, name)) == len(self.periods_s), name, "needs one value per period of periods_s")
             _check(all(n >= 1 for n in getattr(self, name)), name, "must be >= 1")
         _check(self.trials >= 1, "trials", "must be >= 1")
+        _check(self.online_repeats >= 1, "online_repeats", "must be >= 1")

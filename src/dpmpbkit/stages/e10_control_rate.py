@@ -24,12 +24,12 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.metrics import ZMP_BOUND_M, clearly_below, push_metrics
-from ..config import (CollectParams, ControlParams, ControlRateParams, PushParams, RobotParams, ShoeParams, TrainParams,
-                      rate_setting)
+from ..config import (CollectParams, ControlParams, ControlRateParams, OnlineParams, PushParams, RateSetting, RobotParams,
+                      ShoeParams, TrainParams, rate_online, rate_setting)
 from ..control import HoldController, PDController, dpmpb_controller_factory
 from ..io import read_json, write_json
-from ..loops import push_test, tune_pd
-from ..model import TrainedModel
+from ..loops import adapt_online, push_test, tune_pd
+from ..model import OnlinePBAdapter, TrainedModel
 from ..names import rate_model_run, rate_name
 from ..robot import TENSION, BodyState
 from ..seeding import stream_seed
@@ -74,11 +74,12 @@ class ControlRateResult:
 
 
 def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_params: CollectParams, train: TrainParams,
-        control: ControlParams, push: PushParams, rate: ControlRateParams, model_dir: str | Path,
+        online: OnlineParams, control: ControlParams, push: PushParams, rate: ControlRateParams, model_dir: str | Path,
         control_setup_path: str | Path, progress: bool = True) -> ControlRateResult:
     """E10: every controller at every rate, with the Proposed model of each rate from
     ``model_dir`` (E2's proposed.pt at the base rate, :func:`~dpmpbkit.names.rate_model_run`
-    at the others) and, at the base rate, E5's tuned PD (``control_setup_path``)."""
+    at the others) and, at the base rate, E5's tuned PD (``control_setup_path``); and the
+    online adaptation of p at each rate (:func:`online_check`)."""
     import torch
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
@@ -119,9 +120,30 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
             first = np.asarray(fine.traces[0], dtype=float)
             n_stand = int(round(standing_s / MEASURE_PERIOD_S))
             traces[name][run_name] = first[n_stand:] - first[:n_stand].mean()
+        row["online"] = online_check(trained, setting, rate_online(index, online, rate), shoes, body,
+                                     push.body_state_deg, seed, index, rate.online_repeats)
         rates[name] = row
     return ControlRateResult(rates, traces, summarise(rates))
 
+
+def online_check(trained, setting: RateSetting, online: OnlineParams, shoes: dict[str, ShoeParams], body: BodyState,
+                 state_deg, seed: int, index: int, repeats: int) -> dict:
+    """Online adaptation at one rate (``online`` from :func:`~dpmpbkit.config.rate_online`),
+    ``repeats`` times from p = 0 in ``body`` with the collection's commands at that rate: how
+    far the end p lies from the state's trained p, beside the RMS distance of the trained PBs
+    from their mean (the scale of the model's PB space)."""
+    target = trained.pb_of(state_deg)
+    distances, falls = [], 0
+    for r in range(repeats):
+        adapter = OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online)
+        path, _, fell = adapt_online(adapter, body, stream_seed(seed, "rate_online", index, r), online.control_steps,
+                                     setting.robot, shoes, setting.collect)
+        distances.append(float(np.linalg.norm(path[-1] - target)))
+        falls += fell
+    scale = float(np.sqrt(np.mean(np.sum((trained.pb - trained.pb.mean(axis=0)) ** 2, axis=1))))
+    return {"buffer_samples": online.n_max, "buffer_s": online.n_max * setting.period_s, "updates": online.online_steps,
+            "pb_distance_mean": float(np.mean(distances)), "pb_distance_max": float(np.max(distances)),
+            "trained_pb_scale": scale, "falls": falls}
 
 
 def best_dpmpb(row: dict) -> str:
