@@ -106,6 +106,7 @@ def test_metric_files_have_the_named_keys(pipeline):
     designs = PARAMS.generalisation.designs
     assert set(summary) == {"none", "pd_tuned"} | {f"{d}_{k}" for d in designs for k in ("online", "nearest")}
     assert summary["none"]["mean_ratio"] == 1.0 and summary["ours_online"]["states"] == 2
+    assert 0 <= summary["ours_online"]["states_model_acted"] <= 2 and "states_model_acted" not in summary["drawn_online"]
     states = read("generalisation_states")["states"]
     assert len(states) == 2 and set(states[0]["online_pb"]) == set(designs)
     assert all(len(s["online_pb"]["ours"]) == 2 for s in states)

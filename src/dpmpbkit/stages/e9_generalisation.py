@@ -143,7 +143,9 @@ def _state_job(job: tuple[int, float, float]) -> dict:
 
 def summarise(states: list[dict]) -> dict:
     """Per controller: mean and worst E_z / E_z(None), falls, and the states where it is
-    clearly (> 2 SE) better or worse than None, and better than the tuned PD."""
+    clearly (> 2 SE) better or worse than None, and better than the tuned PD; with the
+    validity gate, also the states where the gate never held (the model acted in every
+    trial) and the mean ratio there."""
     summary = {}
     for name in states[0]["runs"]:
         ratios = [s["runs"][name]["ratio_to_none"] for s in states]
@@ -156,6 +158,10 @@ def summarise(states: list[dict]) -> dict:
             "states_better_than_pd": int(sum(clearly_below(s["runs"][name], s["runs"]["pd_tuned"]) for s in states)),
             "states": len(states),
         }
+        if "gate_held_steps" in states[0]["runs"][name]:  # gated: where the model itself acted in every trial
+            acted = [s["runs"][name]["ratio_to_none"] for s in states if s["runs"][name]["gate_held_steps"] == 0]
+            summary[name]["states_model_acted"] = len(acted)
+            summary[name]["mean_ratio_model_acted"] = float(np.mean(acted)) if acted else None
     for design in states[0]["online_spread"]:
         spreads = [s["online_spread"][design] for s in states]
         summary[f"{design}_online"]["online_spread_max"] = float(np.max(spreads))
