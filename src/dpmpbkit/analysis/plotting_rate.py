@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -57,6 +58,10 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
                        if run in rates[n]["runs"] and rates[n]["runs"][run]["falls"]], "x", color=COLORS[run], ms=9)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    lo, hi = ax.get_ylim()  # plain numbers (0.05, not 5 x 10^-2) at 1-2-5 steps inside the data's range
+    ticks = [v for v in np.outer(10.0 ** np.arange(-3, 2), (1, 2, 3, 5)).ravel() if lo <= v <= hi]
+    ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
+    ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xticks(hz, [f"{h:.3g}" for h in hz])
     ax.set_xlabel("control rate [Hz]")
     ax.set_ylabel(r"$\int |z_x - z_x^{offset}|\,dt$ over 6 s [m s], log scale")
