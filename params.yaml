@@ -170,7 +170,10 @@ control_rate:                         # E10 (ours): the push of push.* at (0, 0)
   train_epochs: [300, 300, 200, 120]  # per rate: epochs of its Proposed model (E2's 300 at 5 Hz; fewer at 50, 100 Hz
                                       #   so that each model trains in <= 3 min on one core: README)
   trials: 5
-  online_repeats: 3                   # online adaptations at (0, 0) per rate from p = 0 (buffer and updates in seconds)
+  online_repeats: 3                   # online adaptations at (0, 0) per rate from p = 0 (N_thre and updates in seconds)
+  online_buffer_steps: [50, 152, 50, 100]  # N_max = N_batch of the online update: 10 s as at 5 Hz (the first is
+                                      #   online.n_max), or 1 s at 50 and 100 Hz, where an update over 10 s does not
+                                      #   fit beside the control step in half the period (README, E10)
 
 render:                               # the clips of a push trial (render stage and command; ours)
   width_px: 400

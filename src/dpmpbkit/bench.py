@@ -113,7 +113,7 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20, control=N
     torch.set_num_threads(1)
     model, pb, data, source = _model_and_states(params, model_path)
     params = params if control is None else dataclasses.replace(params, control=control)
-    params = params if online is None else dataclasses.replace(params, online=online)
+    online = params.online if online is None else online  # a rate's online section: not params.online
     s = data.s[len(data.s) // 3:]
     t0 = time.perf_counter()
     fast = GradientBalanceController(model, pb, params.control, STATE_LAYOUT)
@@ -138,9 +138,9 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20, control=N
     reference.act(s[0])
     reference_warmup = time.perf_counter() - t0
     ref_ms = timed(reference, reference_steps)
-    adapter = OnlinePBAdapter(model, np.zeros(params.model.n_pb), params.online)
+    adapter = OnlinePBAdapter(model, np.zeros(params.model.n_pb), online)
     online_ms = []
-    for i in range(params.online.n_thre + 60):
+    for i in range(online.n_thre + 60):
         t = time.perf_counter()
         updated = adapter.observe(s[i % len(s)], data.u[i % len(s), 0])
         if updated:

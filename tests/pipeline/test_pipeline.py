@@ -30,7 +30,7 @@ SMALL = {
                        "online_repeats": 2, "workers": 2},
     "render": {"width_px": 96, "height_px": 72, "fps": 5.0},
     "control_rate": {"train_epochs": [1, 1, 1, 1], "trials": 1, "long_horizon_steps": [3, 4, 4, 4],
-                     "online_repeats": 1},
+                     "online_repeats": 1, "online_buffer_steps": [3, 9, 5, 4]},
 }
 
 
@@ -117,8 +117,9 @@ def test_metric_files_have_the_named_keys(pipeline):
     assert set(rates["rates"]["100hz"]["runs"]) == {"none", "pd_tuned", "dpmpb", "dpmpb_long"}
     for row in rates["rates"].values():
         assert row["runs"]["none"]["E_z_integral_ms"] > 0 and row["runs"]["none"]["diverged"] == 0
-        # online adaptation at every rate: the same seconds of buffer, p moved somewhere finite
-        assert row["online"]["buffer_s"] == pytest.approx(rates["rates"]["5hz"]["online"]["buffer_s"], rel=0.02)
+        # online adaptation at every rate: the buffer of control_rate.online_buffer_steps, p moved somewhere finite
+        i = names.index(rate_name(row["period_s"]))
+        assert row["online"]["buffer_samples"] == SMALL["control_rate"]["online_buffer_steps"][i]
         assert np.isfinite(row["online"]["pb_distance_mean"]) and row["online"]["trained_pb_scale"] >= 0
 
 

@@ -49,6 +49,8 @@ def test_params_yaml_is_valid_and_typed(params):
         ("control_rate.periods_s", [0.1, 0.02, 0.01, 0.004], "control_rate.periods_s: the first period must be robot.control_period_s"),
         ("control_rate.periods_s", [0.2, 0.015, 0.02, 0.01], "control_rate.periods_s: 0.015 s is not a whole number of physics steps"),
         ("control_rate.train_epochs", [300], "control_rate.train_epochs: needs one value per period of periods_s"),
+        ("control_rate.online_buffer_steps", [40, 152, 100, 200], "control_rate.online_buffer_steps: the first must be online.n_max"),
+        ("control_rate.online_buffer_steps", [50, 152, 1, 200], "control_rate.online_buffer_steps: must be >= 2"),
         ("train_runs.ours.open_loop_steps", -1, "train_runs.ours.open_loop_steps: must be >= 0"),
         ("train_runs.ours.open_loop_steps", 20, "train_runs.ours.open_loop_steps: must be < train.sequence_length"),
         ("shoe_experiment.online_tests", ["Soft-Pink/X"], "shoe_experiment.online_tests"),

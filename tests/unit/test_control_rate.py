@@ -38,9 +38,10 @@ def test_online_adaptation_keeps_its_seconds_at_every_rate():
     for i, period in enumerate(periods[1:], start=1):
         o = rate_online(i, base, PARAMS.control_rate)
         k = periods[0] / period
-        for n, n0 in ((o.n_max, base.n_max), (o.n_thre, base.n_thre), (o.online_steps, base.online_steps)):
+        for n, n0 in ((o.n_thre, base.n_thre), (o.online_steps, base.online_steps)):
             assert n * period == pytest.approx(n0 * periods[0], rel=0.02)  # the same seconds of robot time
-        assert o.n_batch == o.n_max  # N_batch = N_max, as the paper
+        assert o.n_max == o.n_batch == PARAMS.control_rate.online_buffer_steps[i]  # N_batch = N_max, as the paper
+        assert o.n_max * period <= base.n_max * periods[0] * 1.02  # the buffer: at most the base rate's seconds
         assert o.learning_rate * k == pytest.approx(base.learning_rate)  # k updates per base step: p moves as far per second
 
 

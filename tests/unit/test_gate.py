@@ -13,16 +13,18 @@ class Scripted:
     """A controller that always wants ``u`` and predicts z_x = ``guess``."""
 
     def __init__(self, u, guess):
-        self.u, self.guess, self.predicted, self.applied_u = u, guess, None, []
+        self.u, self.guess, self.predicted, self.applied_u, self.recorded, self.acts = u, guess, None, [], [], 0
 
     def reset(self, z_ref):
         self.predicted = None
 
     def record(self, s, u):
         self.predicted = np.array([self.guess, 0.0])
+        self.recorded.append(u)
 
     def act(self, s):
         self.predicted = np.array([self.guess, 0.0])
+        self.acts += 1
         return self.u
 
     def applied(self, u):
@@ -69,7 +71,7 @@ def test_a_holding_gate_hands_over_to_its_fallback_which_then_runs_as_on_its_own
     inner = Scripted(u=0.02, guess=0.05)  # a model that misses: the gate holds
     gated = run(ValidityGate(inner, 0.015, 3, -0.025, 0.025, latch=True, fallback=PDController(-0.3, 0.01, 0.2)))
     assert gated == alone and any(u != 0.0 for u in alone)
-    assert inner.applied_u == alone  # the model is told what was applied
+    assert inner.recorded == [0.0] * 3 + alone and inner.acts == 0  # latched: it only follows what was applied
     good = Scripted(u=0.02, guess=0.0)  # a model that predicts well acts; the fallback is ignored
     acting = ValidityGate(good, 0.015, 3, -0.025, 0.025, latch=True, fallback=PDController(-0.3, 0.01, 0.2))
     assert run(acting) == [0.02] * 4
@@ -112,10 +114,11 @@ def test_a_latched_gate_decides_once_from_the_standing_steps():
     for _ in range(3):  # after the push its predictions miss: the latched gate keeps following it
         assert gate.act(np.array([0.10, 0.0])) == 0.01
     gate.reset(np.zeros(2))
-    inner.guess = 0.05
+    inner.guess, inner.acts = 0.05, 0
     for _ in range(3):
         gate.record(np.zeros(2), 0.0)
     assert gate.act(np.zeros(2)) == 0.0 and gate.act(np.zeros(2)) == 0.0
+    assert inner.acts == 0 and gate.held_steps == 2  # held for the trajectory: the model optimises nothing
 
 
 class Pulsed(Scripted):
@@ -181,3 +184,57 @@ def test_the_controllers_pulse_response_is_its_models_rollout_difference():
     want = (preds[0, :, 0] - preds[1, :, 0]).double().numpy() / 2
     assert np.abs(want).max() > 1e-6
     np.testing.assert_allclose(got, want, rtol=1e-3, atol=1e-7)
+
+
+def _small_controller():
+    import torch
+
+    from dpmpbkit.config import ModelParams
+    from dpmpbkit.control import GradientBalanceController
+    from dpmpbkit.model import DPMPB
+    from dpmpbkit.robot import STATE_LAYOUT
+    from dpmpbkit.robot.layout import N_STATE
+
+    torch.manual_seed(1)
+    model = DPMPB(N_STATE, 1, ModelParams(n_pb=2, encoder_units=(16,), lstm_units=8, lstm_layers=1,
+                                          decoder_units=(16,)))
+    model.set_normalisation(torch.randn(50, N_STATE) * 0.1, torch.randn(50, 1) * 0.01)
+    model.eval()
+    return lambda: GradientBalanceController(model, np.array([0.2, -0.1]), PARAMS.control, STATE_LAYOUT)
+
+
+def test_the_gate_checks_the_pulse_from_the_lstm_state_of_the_reference():
+    """The pulse response the gate judges is the one the reference is made of: after the
+    standing steps, from the LSTM state at the first state of the trajectory."""
+    make = _small_controller()
+    rng = np.random.default_rng(0)
+    states = [rng.normal(size=make().s_mean.shape) * 0.05 for _ in range(4)]
+    alone = make()
+    alone.reset(np.zeros(2))
+    for s in states[:3]:
+        alone.record(s, 0.0)
+    want = alone.pulse_response(states[3], 0.005)
+    gate = ValidityGate(make(), 1.0, 3, -0.025, 0.025, latch=True, pulse=PulseCheck(want, 0.005, 0.8))
+    gate.reset(np.zeros(2))
+    for s in states[:3]:
+        gate.record(s, 0.0)
+    gate.act(states[3])
+    assert gate.pulse_correlations == [pytest.approx(1.0)]
+
+
+def test_a_held_model_follows_the_applied_commands_as_if_it_had_acted():
+    """Holding for the trajectory, the model skips its optimisation; its LSTM state (and so
+    its predictions) is what it would be had it chosen and been overruled every step."""
+    make = _small_controller()
+    rng = np.random.default_rng(2)
+    states = [rng.normal(size=make().s_mean.shape) * 0.05 for _ in range(8)]
+    held = ValidityGate(make(), 0.0, 3, -0.025, 0.025, latch=True)  # threshold 0: any error holds
+    acting = ValidityGate(make(), 0.0, 3, -0.025, 0.025, latch=False)  # decides anew every step: acts, is overruled
+    for gate in (held, acting):
+        gate.reset(np.zeros(2))
+        for s in states[:3]:
+            gate.record(s, 0.0)
+        assert [gate.act(s) for s in states[3:]] == [0.0] * 5 and gate.held_steps == 5
+    np.testing.assert_array_equal(held.controller.predicted, acting.controller.predicted)
+    for a, b in zip(held.controller.hidden, acting.controller.hidden):
+        np.testing.assert_array_equal(a, b)

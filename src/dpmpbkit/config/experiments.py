@@ -127,21 +127,24 @@ class RenderParams:
 class ControlRateParams:
     """E10 (ours): the push of push.* at control rates above the paper's 5 Hz. Every rate
     keeps the base rate's seconds: collection time per body state, how fast a command may
-    change per second, training windows, standing time, trial length and the online update's
-    buffer (:func:`dpmpbkit.config.rate_setting`, :func:`dpmpbkit.config.rate_online`)."""
+    change per second, training windows, standing time, trial length and the online
+    adaptation's length (:func:`dpmpbkit.config.rate_setting`, :func:`dpmpbkit.config.rate_online`);
+    the online update's buffer is given per rate, as the long horizon is."""
 
     periods_s: tuple[float, ...]  # control periods; the first is robot.control_period_s (E1-E9's)
     long_horizon_steps: tuple[int, ...]  # per period: N_step of the long-horizon DPMPB
     trials: int  # push trials per rate and controller
     train_epochs: tuple[int, ...]  # per period: training epochs of that rate's model
     online_repeats: int  # per rate: online adaptations from p = 0 at the push's body state, different seeds
+    online_buffer_steps: tuple[int, ...]  # per period: N_max = N_batch of the online update (samples)
 
     def __post_init__(self):
         _check(len(self.periods_s) >= 1, "periods_s", "needs at least one period")
         _check(all(p > 0 for p in self.periods_s), "periods_s", "must be > 0")
         _check(len(set(self.periods_s)) == len(self.periods_s), "periods_s", "must differ")
-        for name in ("long_horizon_steps", "train_epochs"):
+        for name in ("long_horizon_steps", "train_epochs", "online_buffer_steps"):
             _check(len(getattr(self, name)) == len(self.periods_s), name, "needs one value per period of periods_s")
             _check(all(n >= 1 for n in getattr(self, name)), name, "must be >= 1")
+        _check(all(n >= 2 for n in self.online_buffer_steps), "online_buffer_steps", "must be >= 2 (one transition)")
         _check(self.trials >= 1, "trials", "must be >= 1")
         _check(self.online_repeats >= 1, "online_repeats", "must be >= 1")

@@ -36,15 +36,17 @@ def _steps(n: int, k: float) -> int:
 def rate_online(index: int, online: OnlineParams, rate: ControlRateParams) -> OnlineParams:
     """The online PB update (E4) at period ``rate.periods_s[index]``, keeping its seconds.
 
-    N_thre, N_max (= N_batch) and the updates of one adaptation are multiplied by k, so the
-    buffer holds the same 10 s of robot time and the adaptation lasts as long. There is one
-    update per new sample, k times as many per second, so the learning rate is divided by k:
-    p moves about as far per second as at the base rate.
+    N_thre and the updates of one adaptation are multiplied by k, so the adaptation waits
+    and lasts as long in robot time. There is one update per new sample, k times as many
+    per second, so the learning rate is divided by k: p moves about as far per second as
+    at the base rate. N_max = N_batch, the buffer, is ``rate.online_buffer_steps[index]``:
+    the base rate's seconds where the update fits beside the control step, shorter where
+    it does not (an update costs in proportion to its buffer; README, E10).
     """
     k = rate_factor(index, rate)
-    return dataclasses.replace(online, n_thre=_steps(online.n_thre, k), n_max=_steps(online.n_max, k),
-                               n_batch=_steps(online.n_batch, k), online_steps=_steps(online.online_steps, k),
-                               learning_rate=online.learning_rate / k)
+    buffer = rate.online_buffer_steps[index]
+    return dataclasses.replace(online, n_thre=_steps(online.n_thre, k), n_max=buffer, n_batch=buffer,
+                               online_steps=_steps(online.online_steps, k), learning_rate=online.learning_rate / k)
 
 
 def rate_setting(index: int, robot: RobotParams, collect: CollectParams, train: TrainParams, push: PushParams,
@@ -62,17 +64,13 @@ def rate_setting(index: int, robot: RobotParams, collect: CollectParams, train: 
     """
     period = rate.periods_s[index]
     k = rate_factor(index, rate)
-
-    def steps(n: int) -> int:
-        return _steps(n, k)
-
     root = math.sqrt(k)
     return RateSetting(
         period, k, dataclasses.replace(robot, control_period_s=period),
-        dataclasses.replace(collect, steps_per_state=steps(collect.steps_per_state), n_cnt=steps(collect.n_cnt),
+        dataclasses.replace(collect, steps_per_state=_steps(collect.steps_per_state, k), n_cnt=_steps(collect.n_cnt, k),
                             c_init_diff_rad=collect.c_init_diff_rad / root, c_diff_rad=collect.c_diff_rad / (k * root),
                             random_step_rad=collect.random_step_rad / root),
-        dataclasses.replace(train, epochs=rate.train_epochs[index], sequence_length=steps(train.sequence_length),
-                            window_stride=steps(train.window_stride), holdout_block=steps(train.holdout_block)),
-        dataclasses.replace(push, standing_steps=steps(push.standing_steps), steps=steps(push.steps),
+        dataclasses.replace(train, epochs=rate.train_epochs[index], sequence_length=_steps(train.sequence_length, k),
+                            window_stride=_steps(train.window_stride, k), holdout_block=_steps(train.holdout_block, k)),
+        dataclasses.replace(push, standing_steps=_steps(push.standing_steps, k), steps=_steps(push.steps, k),
                             trials=rate.trials), rate.long_horizon_steps[index])

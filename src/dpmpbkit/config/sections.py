@@ -279,6 +279,8 @@ class Params:
         rates = self.control_rate.periods_s
         _check(abs(rates[0] - self.robot.control_period_s) < 1e-12, "control_rate.periods_s",
                f"the first period must be robot.control_period_s ({self.robot.control_period_s}): E1-E9's rate")
+        _check(self.control_rate.online_buffer_steps[0] == self.online.n_max, "control_rate.online_buffer_steps",
+               f"the first must be online.n_max ({self.online.n_max}): E1-E9's buffer")
         for period in rates:
             n = period / self.robot.timestep_s
             _check(abs(n - round(n)) < 1e-9, "control_rate.periods_s",

@@ -6,8 +6,9 @@ prediction of each observed state (``predicted``, as :class:`GradientBalanceCont
 does). While the median |z_x error| of the last ``window`` predictions exceeds
 ``threshold_m``, it holds theta_ref at ``u_hold`` (the None baseline) instead of
 following the model (or, with a ``fallback`` controller, a named baseline such as the
-tuned PD, applies that controller's command); with ``latch`` the decision is taken once, at the first ``act``
-after a reset (from the steps recorded while standing), and kept for the trajectory.
+tuned PD, applies that controller's command); with ``latch`` the decision is taken once,
+at the first ``act`` after a reset (from the steps recorded while standing), and kept for
+the trajectory.
 
 With a :class:`PulseCheck`, it also holds for the whole trajectory when, at that first
 ``act``, the model's predicted response of z_x to a one-step command pulse (the wrapped
@@ -18,7 +19,8 @@ E9), so a model whose response at this p departs from it does not know this body
 
 Every command is clipped to [u_min, u_max], the range the model was trained on. The
 wrapped controller is told what was really applied, so its LSTM state follows the real
-trajectory.
+trajectory; while the gate holds for the rest of a trajectory (latched, or by the pulse
+criterion), the wrapped controller only follows it (``record``) and optimises nothing.
 """
 
 from __future__ import annotations
@@ -103,16 +105,24 @@ class ValidityGate:
         self._note(s)
 
     def act(self, s) -> float:
-        u = float(self.controller.act(s))
+        if not self._started:
+            self._started = True
+            if self.pulse is not None:  # before the wrapped act: from the LSTM state at s, as the reference
+                response = self.controller.pulse_response(s, self.pulse.pulse_rad)
+                corr = response_correlation(response, self.pulse.reference)
+                self.pulse_correlations.append(corr)
+                self._pulse_hold = corr < self.pulse.min_correlation
+            if self.latch:
+                self._latched = self.holding  # from the steps before: the robot standing, undisturbed
         # the fallback acts every step, so its memory (a PD's last error) is current when it takes over
         u_fallback = None if self.fallback is None else float(self.fallback.act(s))
-        if self.pulse is not None and not self._started:
-            corr = response_correlation(self.controller.pulse_response(s, self.pulse.pulse_rad), self.pulse.reference)
-            self.pulse_correlations.append(corr)
-            self._pulse_hold = corr < self.pulse.min_correlation
-        self._started = True
-        if self.latch and self._latched is None:
-            self._latched = self.holding  # from the steps before: the robot standing, undisturbed
+        if self._pulse_hold or self._latched:  # held for the rest of the trajectory: the model only follows
+            applied = self.u_hold if u_fallback is None else u_fallback
+            self.controller.record(s, applied)
+            self._note(s)
+            self.held_steps += 1
+            return applied
+        u = float(self.controller.act(s))
         self._note(s)
         if self.holding:
             applied = self.u_hold if u_fallback is None else u_fallback  # a named baseline: not clipped

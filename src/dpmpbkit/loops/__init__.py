@@ -3,9 +3,9 @@ and on it data collection, online adaptation of p, push tests and the grid searc
 on push trials. Imports config, seeding, io, robot, data, control and analysis's metrics; a model only reaches a loop inside the controller or online
 adapter it is handed."""
 
-from .adaptation import adapt_online
+from .adaptation import adapt_online, online_end_points
 from .collection import collect
 from .driver import drive
 from .push import PushRecord, push_test, tune_pd
 
-__all__ = ["drive", "collect", "adapt_online", "push_test", "PushRecord", "tune_pd"]
+__all__ = ["drive", "collect", "adapt_online", "online_end_points", "push_test", "PushRecord", "tune_pd"]

@@ -38,3 +38,16 @@ def adapt_online(adapter, body: BodyState, seed: int, steps: int, robot: RobotPa
 
     drive(humanoid, humanoid.reset(), steps, lambda obs: command.next(), on_sample, on_fall)
     return np.array(path), np.array(losses), falls[0]
+
+
+def online_end_points(make_adapter, body: BodyState, seeds, steps: int, robot: RobotParams,
+                      shoes: dict[str, ShoeParams], collect: CollectParams):
+    """Adapt p in ``body`` once per seed of ``seeds``, each time by a fresh adapter from
+    ``make_adapter()``, for ``steps`` control steps (:func:`adapt_online`): the end points of
+    p (len(seeds), N_p) and the falls of all the adaptations."""
+    ends, falls = [], 0
+    for seed in seeds:
+        path, _, fell = adapt_online(make_adapter(), body, seed, steps, robot, shoes, collect)
+        ends.append(path[-1])
+        falls += fell
+    return np.array(ends), falls

@@ -28,7 +28,7 @@ from ..config import (CollectParams, ControlParams, ControlRateParams, OnlinePar
                       ShoeParams, TrainParams, rate_online, rate_setting)
 from ..control import HoldController, PDController, dpmpb_controller_factory
 from ..io import read_json, write_json
-from ..loops import adapt_online, push_test, tune_pd
+from ..loops import online_end_points, push_test, tune_pd
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import rate_model_run, rate_name
 from ..robot import TENSION, BodyState
@@ -132,14 +132,10 @@ def online_check(trained, setting: RateSetting, online: OnlineParams, shoes: dic
     ``repeats`` times from p = 0 in ``body`` with the collection's commands at that rate: how
     far the end p lies from the state's trained p, beside the RMS distance of the trained PBs
     from their mean (the scale of the model's PB space)."""
-    target = trained.pb_of(state_deg)
-    distances, falls = [], 0
-    for r in range(repeats):
-        adapter = OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online)
-        path, _, fell = adapt_online(adapter, body, stream_seed(seed, "rate_online", index, r), online.control_steps,
-                                     setting.robot, shoes, setting.collect)
-        distances.append(float(np.linalg.norm(path[-1] - target)))
-        falls += fell
+    seeds = [stream_seed(seed, "rate_online", index, r) for r in range(repeats)]
+    ends, falls = online_end_points(lambda: OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online),
+                                    body, seeds, online.control_steps, setting.robot, shoes, setting.collect)
+    distances = [float(np.linalg.norm(end - trained.pb_of(state_deg))) for end in ends]
     scale = float(np.sqrt(np.mean(np.sum((trained.pb - trained.pb.mean(axis=0)) ** 2, axis=1))))
     return {"buffer_samples": online.n_max, "buffer_s": online.n_max * setting.period_s, "updates": online.online_steps,
             "pb_distance_mean": float(np.mean(distances)), "pb_distance_max": float(np.max(distances)),

@@ -23,7 +23,7 @@ from ..config import (CollectParams, ControlParams, GeneralisationParams, Online
                       ShoeParams)
 from ..control import GradientBalanceController, HoldController, PDController, PulseCheck, ValidityGate
 from ..io import read_json, write_json
-from ..loops import adapt_online, push_test
+from ..loops import online_end_points, push_test
 from ..model import OnlinePBAdapter, TrainedModel
 from ..robot import STATE_LAYOUT, TENSION, BodyState, Humanoid, nearest_state_index
 from ..seeding import stream_seed
@@ -113,13 +113,10 @@ def _state_job(job: tuple[int, float, float]) -> dict:
     online_ends: dict[str, np.ndarray] = {}  # per training run: the designs sharing a model share its online p
     for name, (trained, pulse, fallback) in c["designs"].items():
         if trained.run not in online_ends:
-            ends = []
-            for r in range(g.online_repeats):
-                adapter = OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online)
-                path, _, _ = adapt_online(adapter, body, stream_seed(c["seed"], "generalisation_online", index, r),
-                                          online.control_steps, robot, shoes, collect)
-                ends.append(path[-1])
-            online_ends[trained.run] = np.array(ends)
+            seeds = [stream_seed(c["seed"], "generalisation_online", index, r) for r in range(g.online_repeats)]
+            online_ends[trained.run], _ = online_end_points(
+                lambda: OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online), body, seeds,
+                online.control_steps, robot, shoes, collect)
         ends = online_ends[trained.run]
         row["online_pb"][name] = ends.tolist()
         row["online_spread"][name] = float(max(np.linalg.norm(a - b) for a in ends for b in ends))
