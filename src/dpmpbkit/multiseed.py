@@ -3,7 +3,7 @@
 ``python -m dpmpbkit claims --seeds 0 1 2`` takes the workspace's own seed (params.yaml's
 ``seed``) from metrics/ (the last ``make repro``), queues one experiment for each other seed
 (``dvc exp run --queue -n seed-<n> -S seed=<n>``), starts the queue, waits for it, reads each
-experiment's metric files from ``dvc exp show --json`` and keeps them in
+experiment's metric files from its commit (found by ``dvc exp show --json``) and keeps them in
 ``metrics/seeds/seed-<n>/`` (committed, so any clone can rebuild the table: ``--no-run``).
 It writes the claims table (mean ± spread over seeds) to ``metrics/claims.md``, and into the
 README between its claims markers only when asked (``--update-readme``).
@@ -74,8 +74,20 @@ def _metrics_of(data: dict) -> dict:
     return run
 
 
+def metric_files_at(rev: str, root: str | Path = ".") -> dict:
+    """The metric files (``METRIC_FILES``) as committed in ``rev``, whole: ``dvc exp show`` leaves
+    out list-valued metrics (online.json's p, for one)."""
+    run = {}
+    for name in METRIC_FILES:
+        out = subprocess.run(["git", "show", f"{rev}:metrics/{name}.json"], cwd=root, capture_output=True, text=True)
+        if out.returncode == 0:
+            run[name] = json.loads(out.stdout)
+    return run
+
+
 def gather_experiments(seeds: list[int]) -> dict[int, dict]:
-    """Metric files of the experiments named seed-<n>, from ``dvc exp show --json``."""
+    """Metric files of the experiments named seed-<n> (found by ``dvc exp show --json``), read
+    from each experiment's commit."""
     shown = json.loads(_dvc("exp", "show", "--json", "--no-fetch") or "[]")
     found = {}
     for node in _walk(shown):
@@ -86,7 +98,8 @@ def gather_experiments(seeds: list[int]) -> dict[int, dict]:
             except ValueError:
                 continue
             if seed in seeds and seed not in found:
-                found[seed] = _metrics_of(node["data"])
+                rev = node.get("rev")
+                found[seed] = metric_files_at(rev) if isinstance(rev, str) else _metrics_of(node["data"])
     return found
 
 

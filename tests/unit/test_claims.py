@@ -105,3 +105,22 @@ def test_claims_no_run_rebuilds_the_table_from_the_kept_seed_files(tmp_path, mon
     assert main(["claims", "--no-run", "--seeds", "0", "1", "2", "--update-readme"]) == 0
     assert "old table" not in readme.read_text() and "seeds 0, 1, 2" in readme.read_text()
     assert main(["claims", "--no-run", "--seeds", "0", "7"]) == 2  # seed 7 was never run
+
+
+def test_an_experiments_metric_files_are_read_whole_from_its_commit(tmp_path):
+    """dvc exp show leaves out list-valued metrics; the claims read the committed files instead."""
+    import json
+    import subprocess
+
+    from dpmpbkit.multiseed import metric_files_at
+
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t", "-C", str(tmp_path)]
+    subprocess.run(git + ["init", "-q"], check=True)
+    (tmp_path / "metrics").mkdir()
+    online = {"proposed": {"end_pb": [0.5, -1.25], "falls": 0}}
+    (tmp_path / "metrics" / "online.json").write_text(json.dumps(online))
+    subprocess.run(git + ["add", "metrics"], check=True)
+    subprocess.run(git + ["commit", "-q", "-m", "seed-1"], check=True)
+    rev = subprocess.run(git + ["rev-parse", "HEAD"], check=True, capture_output=True, text=True).stdout.strip()
+    (tmp_path / "metrics" / "online.json").write_text("{}")  # the work tree differs: the commit counts
+    assert metric_files_at(rev, tmp_path) == {"online": online}

@@ -104,6 +104,11 @@ class ValidityGate:
             self.fallback.record(s, u)
         self._note(s)
 
+    def _held(self, u_fallback: float | None) -> float:
+        """The command while the gate holds: u_hold, or the fallback's (a named baseline: not clipped)."""
+        self.held_steps += 1
+        return self.u_hold if u_fallback is None else u_fallback
+
     def act(self, s) -> float:
         if not self._started:
             self._started = True
@@ -117,16 +122,14 @@ class ValidityGate:
         # the fallback acts every step, so its memory (a PD's last error) is current when it takes over
         u_fallback = None if self.fallback is None else float(self.fallback.act(s))
         if self._pulse_hold or self._latched:  # held for the rest of the trajectory: the model only follows
-            applied = self.u_hold if u_fallback is None else u_fallback
+            applied = self._held(u_fallback)
             self.controller.record(s, applied)
             self._note(s)
-            self.held_steps += 1
             return applied
         u = float(self.controller.act(s))
         self._note(s)
         if self.holding:
-            applied = self.u_hold if u_fallback is None else u_fallback  # a named baseline: not clipped
-            self.held_steps += 1
+            applied = self._held(u_fallback)
         else:
             applied = min(self.u_max, max(self.u_min, u))
             self.clipped_steps += applied != u
