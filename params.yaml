@@ -148,6 +148,8 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
   trials: 5                           # per state and controller; every controller meets the same trials
   standing_steps: 20                  # standing at theta_ref = 0: the model's 1-step z_x error
   online_repeats: 3                   # online adaptations from p = 0 per state, from different seeds
+  online_epochs: {proposed: 1, ours: 10}   # per training run: N^online_epoch of its designs' online adaptation
+                                      #   (the paper's 1 for its model; ours 10 passes per new sample: README)
   gate_threshold_m: 0.015             # validity gate (ours): hold theta_ref = 0 while the median |1-step
   gate_window: 10                     #   z_x prediction error| of the last gate_window steps exceeds this
   gate_latch: true                    # decide once per trial, from the steps standing before the push (false: every step)

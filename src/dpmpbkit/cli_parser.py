@@ -125,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--model", help="dpmpb: a trained model file, e.g. data/models/proposed.pt")
         p.add_argument("--pb-state", type=pair, metavar="SPINE,OFFSET", help="dpmpb: use the trained p of this state")
         p.add_argument("--pb-online", action="store_true", help="dpmpb: adapt p online from 0 in this body state first")
+        p.add_argument("--online-epochs", type=int, help=of(
+            "dpmpb --pb-online: passes over the buffer per new sample, N^online_epoch (E9's ours design: "
+            "generalisation.online_epochs)", ("online.n_epoch", val(lambda q: q.online.n_epoch))))
         p.add_argument("--c-f", type=float, help=of("dpmpb: loss weight C_f", ("control.c_f", val(lambda q: q.control.c_f))))
         p.add_argument("--c-l", type=float, help=of("dpmpb: loss weight C_l", ("control.c_l", val(lambda q: q.control.c_l))))
         p.add_argument("--c-u", type=float, help=of("dpmpb: loss weight C_u", ("control.c_u", val(lambda q: q.control.c_u))))
@@ -138,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = command("push", "a push test at any body state with any controller; prints the metrics (E_z, E_f, falls) as "
                 "JSON", "python -m dpmpbkit push --spine 2.5 --offset -1 --controller dpmpb "
-                "--model data/models/ours.pt --pb-online --trials 3")
+                "--model data/models/ours.pt --pb-online --online-epochs 10 --trials 3")
     push_options(p, True, "save the raw trajectories (.npz)")
 
     p = command("render", "film one push trial (the first trial of push with the same options) as an animated GIF: "

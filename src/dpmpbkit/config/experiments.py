@@ -63,6 +63,7 @@ class GeneralisationParams:
     trials: int  # push trials per state and controller (the push of push.*)
     standing_steps: int  # control steps standing at theta_ref = 0 for the model's 1-step z error
     online_repeats: int  # online adaptations per state from different seeds (the spread of p)
+    online_epochs: dict[str, int]  # per training run: N^online_epoch of its designs' online adaptation (paper: 1)
     gate_threshold_m: float  # validity gate: hold theta_ref while the median |1-step z_x error|
     gate_window: int  # over the last gate_window steps exceeds gate_threshold_m
     gate_latch: bool  # decide once per trial, from the steps standing before the push (else every step)
@@ -77,6 +78,10 @@ class GeneralisationParams:
         _check(self.trials >= 1, "trials", "must be >= 1")
         _check(self.standing_steps >= 3, "standing_steps", "must be >= 3")
         _check(self.online_repeats >= 1, "online_repeats", "must be >= 1")
+        for name, design in self.designs.items():
+            _check(design.run in self.online_epochs, "online_epochs",
+                   f"needs a value for run {design.run!r} (of design {name!r})")
+        _check(all(n >= 1 for n in self.online_epochs.values()), "online_epochs", "must be >= 1")
         _check(self.gate_threshold_m > 0, "gate_threshold_m", "must be > 0")
         _check(self.gate_window >= 1, "gate_window", "must be >= 1")
         _check(self.gate_pulse_rad > 0, "gate_pulse_rad", "must be > 0")
@@ -142,9 +147,8 @@ class ControlRateParams:
         _check(len(self.periods_s) >= 1, "periods_s", "needs at least one period")
         _check(all(p > 0 for p in self.periods_s), "periods_s", "must be > 0")
         _check(len(set(self.periods_s)) == len(self.periods_s), "periods_s", "must differ")
-        for name in ("long_horizon_steps", "train_epochs", "online_buffer_steps"):
+        for name, least in (("long_horizon_steps", 1), ("train_epochs", 1), ("online_buffer_steps", 2)):  # 2: a transition
             _check(len(getattr(self, name)) == len(self.periods_s), name, "needs one value per period of periods_s")
-            _check(all(n >= 1 for n in getattr(self, name)), name, "must be >= 1")
-        _check(all(n >= 2 for n in self.online_buffer_steps), "online_buffer_steps", "must be >= 2 (one transition)")
+            _check(all(n >= least for n in getattr(self, name)), name, f"must be >= {least}")
         _check(self.trials >= 1, "trials", "must be >= 1")
         _check(self.online_repeats >= 1, "online_repeats", "must be >= 1")

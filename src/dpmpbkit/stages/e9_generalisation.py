@@ -13,6 +13,7 @@ from different seeds.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -95,8 +96,8 @@ def _state_job(job: tuple[int, float, float]) -> dict:
     torch.set_num_threads(1)
     index, spine, offset = job
     c = _CONTEXT
-    robot, shoes, collect, online, control, push, g = (c[k] for k in ("robot", "shoes", "collect", "online",
-                                                                       "control", "push", "g"))
+    robot, shoes, collect, online_params, control, push, g = (c[k] for k in ("robot", "shoes", "collect", "online",
+                                                                              "control", "push", "g"))
     body = BodyState(spine, offset, 0.0, collect.shoe)
     trial_seed = stream_seed(c["seed"], "generalisation_push", index)
 
@@ -109,16 +110,18 @@ def _state_job(job: tuple[int, float, float]) -> dict:
     baselines = {"none": None, "pd_tuned": lambda: PDController(kp, kd, period)}  # the gate's fallbacks
     row = {"spine_deg": spine, "offset_deg": offset, "runs": {"none": pushed(HoldController),
                                                                "pd_tuned": pushed(baselines["pd_tuned"])},
-           "standing_z_error": {}, "online_pb": {}, "online_spread": {}, "trained": {}}
-    online_ends: dict[str, np.ndarray] = {}  # per training run: the designs sharing a model share its online p
+           "standing_z_error": {}, "online_pb": {}, "online_spread": {}, "online_falls": {}, "trained": {}}
+    online: dict[str, tuple] = {}  # per training run (end points, falls): the designs sharing a model share its online p
     for name, (trained, pulse, fallback) in c["designs"].items():
-        if trained.run not in online_ends:
+        if trained.run not in online:
             seeds = [stream_seed(c["seed"], "generalisation_online", index, r) for r in range(g.online_repeats)]
-            online_ends[trained.run], _ = online_end_points(
-                lambda: OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online), body, seeds,
-                online.control_steps, robot, shoes, collect)
-        ends = online_ends[trained.run]
+            adaptation = dataclasses.replace(online_params, n_epoch=g.online_epochs[trained.run])
+            online[trained.run] = online_end_points(
+                lambda: OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), adaptation), body, seeds,
+                adaptation.control_steps, robot, shoes, collect)
+        ends, falls = online[trained.run]
         row["online_pb"][name] = ends.tolist()
+        row["online_falls"][name] = int(falls)
         row["online_spread"][name] = float(max(np.linalg.norm(a - b) for a in ends for b in ends))
         near = nearest_state_index(trained.grid, (spine, offset))
         row["trained"][name] = bool(np.allclose(trained.grid[near], (spine, offset)))
@@ -163,6 +166,7 @@ def summarise(states: list[dict]) -> dict:
         spreads = [s["online_spread"][design] for s in states]
         summary[f"{design}_online"]["online_spread_max"] = float(np.max(spreads))
         summary[f"{design}_online"]["online_spread_mean"] = float(np.mean(spreads))
+        summary[f"{design}_online"]["online_adaptation_falls"] = int(sum(s["online_falls"][design] for s in states))
         for kind in ("online", "nearest"):
             bias = [abs(s["standing_z_error"][f"{design}_{kind}"]["bias_m"]) for s in states]
             summary[f"{design}_{kind}"]["standing_z_bias_max_m"] = float(np.max(bias))
