@@ -65,15 +65,6 @@ def _walk(node):
             yield from _walk(v)
 
 
-def _metrics_of(data: dict) -> dict:
-    run = {}
-    for path, blob in (data.get("metrics") or {}).items():
-        name = Path(path).stem
-        if name in METRIC_FILES and isinstance(blob, dict) and "data" in blob:
-            run[name] = blob["data"]
-    return run
-
-
 def metric_files_at(rev: str, root: str | Path = ".") -> dict:
     """The metric files (``METRIC_FILES``) as committed in ``rev``, whole: ``dvc exp show`` leaves
     out list-valued metrics (online.json's p, for one)."""
@@ -92,14 +83,13 @@ def gather_experiments(seeds: list[int]) -> dict[int, dict]:
     found = {}
     for node in _walk(shown):
         name = node.get("name")
-        if isinstance(name, str) and name.startswith("seed-") and isinstance(node.get("data"), dict):
+        if isinstance(name, str) and name.startswith("seed-") and isinstance(node.get("rev"), str):  # a commit
             try:
                 seed = int(name[len("seed-"):])
             except ValueError:
                 continue
             if seed in seeds and seed not in found:
-                rev = node.get("rev")
-                found[seed] = metric_files_at(rev) if isinstance(rev, str) else _metrics_of(node["data"])
+                found[seed] = metric_files_at(node["rev"])
     return found
 
 
