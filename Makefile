@@ -4,6 +4,8 @@
 SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
+# make repro JOBS=1: one dvc process (a plain dvc repro); 2: E10's rate models beside the rest
+JOBS ?= 2
 STAMP := $(VENV)/.dpmpbkit-installed
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 export MPLBACKEND := Agg
@@ -21,7 +23,7 @@ $(STAMP): environment.txt pyproject.toml
 setup: $(STAMP)
 
 repro: setup
-	dvc repro
+	tools/repro.sh $(JOBS)
 	@echo
 	@echo "Figures:            figures/"
 	@ls figures/*.png figures/*.gif

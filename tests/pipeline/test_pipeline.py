@@ -43,7 +43,8 @@ def small_params(params_dict: dict) -> dict:
 
 @pytest.fixture(scope="module")
 def pipeline(params_dict, tmp_path_factory):
-    """A copy of the project with small params, reproduced by `dvc repro`."""
+    """A copy of the project with small params, reproduced as `make repro` does (tools/repro.sh: the
+    rate models in a second dvc process beside the rest, then `dvc repro`)."""
     work = tmp_path_factory.mktemp("pipeline")
     for name in ("dvc.yaml", "notebooks", "src", "tools"):
         src = ROOT / name
@@ -59,8 +60,9 @@ def pipeline(params_dict, tmp_path_factory):
     subprocess.run(dvc + ["init", "-f", "-q"], cwd=work, check=True)
     shutil.copy(ROOT / ".dvc/config", work / ".dvc/config")  # analytics off, as committed
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
-    run = subprocess.run(dvc + ["repro"], cwd=work, capture_output=True, text=True, env=env)
+    run = subprocess.run(["bash", "tools/repro.sh", "2"], cwd=work, capture_output=True, text=True, env=env)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    assert "two lanes" in run.stdout
     return work
 
 
