@@ -1,8 +1,8 @@
 # The study as a pipeline of papermill-executed notebooks. Source notebooks (no outputs)
 # are dependencies; executed copies under outputs/notebooks/ are outputs, never deps.
 # Each stage lists exactly the params it reads, and as code its own stage module
-# (src/dpmpbkit/stages/<stage>.py) and the layer folders it imports
-# (tests/pipeline/test_dvc_deps.py keeps that list true). The training runs are
+# (src/dpmpbkit/stages/<stage>.py) and the layer folders it imports, analysis/ module by
+# module (tests/pipeline/test_dvc_deps.py keeps that list true). The training runs are
 # params.yaml's train_runs.
 vars:
   - nb: tools/run_notebook.sh  # papermill, then nbstripout of run-to-run metadata
@@ -38,7 +38,11 @@ stages:
         - notebooks/01_collect.ipynb
         - tools/run_notebook.sh
         - src/dpmpbkit/__init__.py
-        - src/dpmpbkit/analysis
+        - src/dpmpbkit/analysis/__init__.py
+        - src/dpmpbkit/analysis/metrics.py
+        - src/dpmpbkit/analysis/pb_space.py
+        - src/dpmpbkit/analysis/plotting.py
+        - src/dpmpbkit/analysis/tables.py
         - src/dpmpbkit/config
         - src/dpmpbkit/control
         - src/dpmpbkit/data.py
@@ -74,7 +78,11 @@ stages:
       - notebooks/01_collect.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/control
       - src/dpmpbkit/data.py
@@ -108,7 +116,11 @@ stages:
       - notebooks/01_collect.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/control
       - src/dpmpbkit/data.py
@@ -140,7 +152,11 @@ stages:
       - notebooks/01_collect_summary.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
@@ -172,7 +188,11 @@ stages:
         - notebooks/02_train.ipynb
         - tools/run_notebook.sh
         - src/dpmpbkit/__init__.py
-        - src/dpmpbkit/analysis
+        - src/dpmpbkit/analysis/__init__.py
+        - src/dpmpbkit/analysis/metrics.py
+        - src/dpmpbkit/analysis/pb_space.py
+        - src/dpmpbkit/analysis/plotting.py
+        - src/dpmpbkit/analysis/tables.py
         - src/dpmpbkit/config
         - src/dpmpbkit/data.py
         - src/dpmpbkit/io.py
@@ -199,7 +219,11 @@ stages:
       - notebooks/03_pb_map.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
@@ -231,7 +255,11 @@ stages:
       - notebooks/04_online.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/control
       - src/dpmpbkit/data.py
@@ -267,7 +295,11 @@ stages:
       - notebooks/05_push.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/control
       - src/dpmpbkit/data.py
@@ -311,7 +343,11 @@ stages:
       - notebooks/06_shoes.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/control
       - src/dpmpbkit/data.py
@@ -350,7 +386,12 @@ stages:
       - notebooks/07_generalisation.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/plotting_generalisation.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/control
       - src/dpmpbkit/data.py
@@ -398,7 +439,11 @@ stages:
         - notebooks/10_rate_model.ipynb
         - tools/run_notebook.sh
         - src/dpmpbkit/__init__.py
-        - src/dpmpbkit/analysis
+        - src/dpmpbkit/analysis/__init__.py
+        - src/dpmpbkit/analysis/metrics.py
+        - src/dpmpbkit/analysis/pb_space.py
+        - src/dpmpbkit/analysis/plotting.py
+        - src/dpmpbkit/analysis/tables.py
         - src/dpmpbkit/config
         - src/dpmpbkit/control
         - src/dpmpbkit/data.py
@@ -431,7 +476,12 @@ stages:
       - notebooks/11_control_rate.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/plotting_rate.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/control
       - src/dpmpbkit/data.py
@@ -472,7 +522,11 @@ stages:
       - notebooks/08_summary.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/claims.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
@@ -504,7 +558,12 @@ stages:
       - notebooks/09_render.ipynb
       - tools/run_notebook.sh
       - src/dpmpbkit/__init__.py
-      - src/dpmpbkit/analysis
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/clips.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/control
       - src/dpmpbkit/data.py

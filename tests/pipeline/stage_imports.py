@@ -69,14 +69,17 @@ def notebook_imports(notebook: Path) -> set[str]:
     return _imports_of_source(code, "__notebook__", False)
 
 
+BY_MODULE = ("stages", "analysis")  # layers listed module by module: each figure module serves a few stages
+
+
 def required_deps(notebook: Path) -> set[str]:
     """dvc.yaml deps a stage running ``notebook`` needs: each module of a layer folder as its
-    folder, each top-level module and stage module as its file."""
+    folder (but of ``BY_MODULE``'s layers as its file), each top-level module as its file."""
     deps = set()
     for name in closure(notebook_imports(notebook)):
         parts = name.split(".")
         layer = SRC / PACKAGE / parts[1] if len(parts) > 1 else None
-        if layer is not None and layer.is_dir() and parts[1] != "stages":
+        if layer is not None and layer.is_dir() and parts[1] not in BY_MODULE:
             deps.add(str(layer.relative_to(ROOT)))  # a layer: its whole folder
         else:
             deps.add(str(module_file(name).relative_to(ROOT)))  # a top-level or stage module: its file

@@ -38,8 +38,21 @@ def test_each_stage_module_belongs_to_its_stage_only():
 def test_no_file_but_config_io_seeding_is_a_dep_of_every_stage():
     listed = [deps for _, _, deps in stages()]
     common = set.intersection(*listed) - {"src/dpmpbkit/__init__.py", "src/dpmpbkit/stages/__init__.py"}
+    analysis = {f"src/dpmpbkit/analysis/{m}.py" for m in ("__init__", "metrics", "pb_space", "tables")}
     assert common <= {"src/dpmpbkit/config", "src/dpmpbkit/io.py", "src/dpmpbkit/seeding.py",
-                      "src/dpmpbkit/robot", "src/dpmpbkit/data.py", "src/dpmpbkit/analysis"}, common
+                      "src/dpmpbkit/robot", "src/dpmpbkit/data.py"} | analysis, common
+
+
+def test_a_figure_module_is_a_dep_of_the_stages_that_draw_with_it_only():
+    owners = {}
+    for name, _, listed in stages():
+        for dep in listed:
+            owners.setdefault(dep, set()).add(name)
+    analysis = "src/dpmpbkit/analysis/"
+    assert owners[analysis + "plotting_generalisation.py"] == {"generalisation"}
+    assert owners[analysis + "plotting_rate.py"] == {"control_rate"}
+    assert owners[analysis + "clips.py"] == {"render"}
+    assert owners[analysis + "claims.py"] == {"summary"}
 
 
 def test_the_import_scan_sees_imports_inside_functions():

@@ -82,24 +82,50 @@ def plot_generalisation(result):
     return fig
 
 
-def plot_standing_bias(result):
-    """The model's 1-step z_x prediction bias while standing, over the ankle offset, per
-    design and p (one line per spine pitch; the flat band is ±1 cm)."""
+def _bias_panels(result) -> list[tuple[list[str], str]]:
+    """The distinct standing-bias curves: (designs, p kind) per panel. Designs that share a
+    model and p (the gate changes only what the controller does) have the same curve and
+    share one panel."""
     spines, offsets = result.grid
-    kinds = [r for r in result.states[0]["standing_z_error"]]
-    fig, axes = plt.subplots(1, len(kinds), figsize=(3.6 * len(kinds) + 0.4, 3.4), squeeze=False, sharey=True,
-                             layout="constrained")
     index = {(s["spine_deg"], s["offset_deg"]): s for s in result.states}
-    for ax, kind in zip(axes[0], kinds):
-        ax.axhspan(-1, 1, color="0.9")
-        for k, sp in enumerate(spines):
-            bias = [index[(sp, off)]["standing_z_error"][kind]["bias_m"] * 100 for off in offsets]
-            ax.plot(offsets, bias, "o-", ms=3, lw=1.0, color=plt.cm.viridis(k / max(1, len(spines) - 1)),
-                    label=f"spine {sp:g}°")
-        ax.axhline(0, color="0.4", lw=0.6)
-        ax.set_title(_label(kind), fontsize=8)
-        ax.set_xlabel("ankle offset [deg]")
-        ax.grid(alpha=0.3)
-    axes[0, 0].set_ylabel("standing 1-step $z_x$ bias [cm]")
-    axes[0, -1].legend(fontsize=6, loc="best")
+    panels: dict[tuple, tuple[list[str], str]] = {}
+    for run in result.states[0]["standing_z_error"]:
+        design, _, kind = run.rpartition("_")
+        curve = tuple(index[(sp, off)]["standing_z_error"][run]["bias_m"] for sp in spines for off in offsets)
+        panels.setdefault((kind, curve), ([], kind))[0].append(design)
+    return sorted(panels.values(), key=lambda p: (p[1] != "online", p[0]))
+
+
+def plot_standing_bias(result):
+    """The model's 1-step z_x prediction bias while standing, over the ankle offset, one panel
+    per model and p (designs sharing both share a panel; one line per spine pitch; the grey
+    band is ±1 cm), online p in the top row, the nearest trained p below."""
+    spines, offsets = result.grid
+    panels = _bias_panels(result)
+    kinds = list(dict.fromkeys(kind for _, kind in panels))
+    cols = max(sum(kind == k for _, kind in panels) for k in kinds)
+    fig, axes = plt.subplots(len(kinds), cols, figsize=(4.4 * cols + 0.4, 3.3 * len(kinds) + 0.3), squeeze=False,
+                             sharex=True, sharey=True, layout="constrained")
+    index = {(s["spine_deg"], s["offset_deg"]): s for s in result.states}
+    for r, kind in enumerate(kinds):
+        row = [designs for designs, k in panels if k == kind]
+        for c in range(cols):
+            ax = axes[r, c]
+            if c >= len(row):
+                ax.set_visible(False)
+                continue
+            ax.axhspan(-1, 1, color="0.9")
+            for k, sp in enumerate(spines):
+                bias = [index[(sp, off)]["standing_z_error"][f"{row[c][0]}_{kind}"]["bias_m"] * 100 for off in offsets]
+                ax.plot(offsets, bias, "o-", ms=3, lw=1.0, color=plt.cm.viridis(k / max(1, len(spines) - 1)),
+                        label=f"spine {sp:g}°")
+            ax.axhline(0, color="0.4", lw=0.6)
+            ax.set_title(f"{' / '.join(row[c])} design{'s' if len(row[c]) > 1 else ''}:\n"
+                         f"{CONTROLLER_LABELS.get(kind, kind)}", fontsize=8)
+            ax.grid(alpha=0.3)
+            if r == len(kinds) - 1 or c >= len([d for d, k in panels if k == kinds[-1]]):
+                ax.set_xlabel(r"ankle offset $\theta^{offset}_{a-p}$ [deg]")
+                ax.xaxis.set_tick_params(labelbottom=True)
+        axes[r, 0].set_ylabel("standing 1-step $z_x$ bias [cm]")
+    axes[0, 0].legend(fontsize=6, loc="best")
     return fig

@@ -1,0 +1,32 @@
+"""The E9 standing-bias figure: designs sharing a model and p share a panel."""
+
+import types
+
+import matplotlib.pyplot as plt
+
+from dpmpbkit.analysis.plotting_generalisation import _bias_panels, plot_standing_bias
+
+
+def _result(biases: dict[str, float]):
+    states = [{"spine_deg": sp, "offset_deg": off,
+               "standing_z_error": {run: {"bias_m": b + 0.001 * off, "rms_m": 0.0} for run, b in biases.items()}}
+              for sp in (0.0, 5.0) for off in (-5.0, 0.0, 5.0)]
+    return types.SimpleNamespace(states=states, grid=((0.0, 5.0), (-5.0, 0.0, 5.0)))
+
+
+def test_designs_with_the_same_curve_share_a_panel_and_others_do_not():
+    result = _result({"paper_online": 0.02, "paper_gated_online": 0.02, "ours_online": 0.0, "drawn_online": 0.0,
+                      "paper_nearest": 0.05, "ours_nearest": 0.01})
+    panels = _bias_panels(result)
+    assert panels == [(["ours", "drawn"], "online"), (["paper", "paper_gated"], "online"),
+                      (["ours"], "nearest"), (["paper"], "nearest")]
+    fig = plot_standing_bias(result)
+    assert sum(ax.get_visible() for ax in fig.axes) == 4  # a 2 x 2 grid, online p above
+    assert "ours / drawn designs" in fig.axes[0].get_title()
+    plt.close(fig)
+
+
+def test_a_different_p_gives_its_own_panel():
+    result = _result({"ours_online": 0.0, "drawn_online": 0.0})
+    result.states[0]["standing_z_error"]["drawn_online"]["bias_m"] += 1e-9
+    assert len(_bias_panels(result)) == 2
