@@ -141,6 +141,8 @@ drawn_states:                         # ours (E9): the body states of our design
   n_states: 9                         # continuously with one state per stratum of each axis (a seeded
   spine_pitch_range_deg: [-5.0, 5.0]  # Latin hypercube); 300 steps each as in the paper (9 x 300 = 2700)
   ankle_offset_range_deg: [-5.0, 5.0]
+  placement: stratum                  # stratum: each value uniform inside its stratum; lattice: on n evenly
+                                      #   spaced levels from low to high, both ends included (README)
 
 generalisation:                       # E9 (ours): the push of push.* at a grid of body states, trained or not
   spine_pitch_deg: [-5.0, -2.5, 0.0, 2.5, 5.0]

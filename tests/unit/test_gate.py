@@ -1,9 +1,12 @@
 """The validity gate (ours) and the drawn body states of our design."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from conftest import PARAMS
+from dpmpbkit.config import ConfigError
 from dpmpbkit.control import PulseCheck, ValidityGate, response_correlation
 from dpmpbkit.robot import drawn_body_states, nearest_state_index
 from dpmpbkit.seeding import stream
@@ -97,6 +100,18 @@ def test_drawn_states_put_one_state_in_every_stratum_of_each_axis():
     again = drawn_body_states(d, "Hard-Bare", stream(0, "drawn_states"))
     other = drawn_body_states(d, "Hard-Bare", stream(1, "drawn_states"))
     assert again == states and other != states
+
+
+def test_lattice_placement_puts_one_state_on_every_level_of_each_axis_ends_included():
+    d = dataclasses.replace(PARAMS.drawn_states, placement="lattice")
+    states = drawn_body_states(d, "Hard-Bare", stream(0, "drawn_states"))
+    for values, (lo, hi) in (([s.spine_pitch_deg for s in states], d.spine_pitch_range_deg),
+                             ([s.ankle_offset_deg for s in states], d.ankle_offset_range_deg)):
+        assert sorted(values) == pytest.approx(np.linspace(lo, hi, d.n_states), abs=0.005)
+    other = drawn_body_states(d, "Hard-Bare", stream(1, "drawn_states"))
+    assert other != states  # the draw is in the pairing of the levels
+    with pytest.raises(ConfigError, match="placement"):
+        dataclasses.replace(d, placement="corners")
 
 
 def test_nearest_state():

@@ -20,17 +20,25 @@ class ShoeExperimentParams:
     pushes: tuple[tuple[str, float, float, float, float], ...]  # (state, force N, C_f, C_l, C_u)
 
 
+# where a drawn state's value lies in its stratum: "stratum", uniformly inside it; "lattice",
+# on n evenly spaced levels from the low to the high end of the range (both ends included)
+DRAWN_PLACEMENTS = ("stratum", "lattice")
+
+
 @dataclass(frozen=True)
 class DrawnStatesParams:
-    """Ours (E9): body states drawn continuously for training, one per stratum of each axis
-    (a seeded Latin hypercube), on the collection shoe."""
+    """Ours (E9): body states drawn for training, one per stratum of each axis (a seeded
+    Latin hypercube), on the collection shoe; ``placement`` (:data:`DRAWN_PLACEMENTS`) says
+    where in its stratum each value lies."""
 
     n_states: int
     spine_pitch_range_deg: tuple[float, float]
     ankle_offset_range_deg: tuple[float, float]
+    placement: str
 
     def __post_init__(self):
         _check(self.n_states >= 2, "n_states", "must be >= 2")
+        _check(self.placement in DRAWN_PLACEMENTS, "placement", f"must be one of {DRAWN_PLACEMENTS}")
         for name in ("spine_pitch_range_deg", "ankle_offset_range_deg"):
             lo, hi = getattr(self, name)
             _check(lo < hi, name, "must be [low, high] with low < high")

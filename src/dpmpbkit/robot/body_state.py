@@ -63,14 +63,19 @@ def sim_body_states(collect: CollectParams) -> list[BodyState]:
 
 
 def drawn_body_states(drawn: DrawnStatesParams, shoe: str, seed: np.random.SeedSequence) -> list[BodyState]:
-    """Ours (E9): ``n_states`` body states drawn continuously by a Latin hypercube: each
-    axis cut into n_states equal strata with exactly one state in each (so no axis has a
-    gap wider than two strata), placed uniformly inside its stratum; rounded to 0.01 deg."""
+    """Ours (E9): ``n_states`` body states drawn by a Latin hypercube: each axis cut into
+    n_states equal strata with exactly one state in each (so no axis has a gap wider than
+    two strata), paired at random across the axes. ``drawn.placement`` "stratum": each value
+    uniform inside its stratum; "lattice": on the n evenly spaced levels from the low to the
+    high end (both ends included, so the range's edges are trained). Rounded to 0.01 deg."""
     rng = np.random.default_rng(seed)
     n = drawn.n_states
     axes = []
     for lo, hi in (drawn.spine_pitch_range_deg, drawn.ankle_offset_range_deg):
-        unit = (rng.permutation(n) + rng.uniform(size=n)) / n
+        if drawn.placement == "lattice":
+            unit = rng.permutation(n) / (n - 1)
+        else:
+            unit = (rng.permutation(n) + rng.uniform(size=n)) / n
         axes.append(np.round(lo + unit * (hi - lo), 2))
     return [BodyState(float(sp), float(off), 0.0, shoe) for sp, off in zip(*axes)]
 
