@@ -7,7 +7,7 @@
 # its repo lock while a stage's command runs (dvc repro's parallel stage execution);
 # --wait-for-lock makes each process wait while the other writes dvc.lock. The two
 # lanes share no output, so the results are those of a plain `dvc repro`.
-# JOBS=1 (or no rate model to run) is a plain `dvc repro`.
+# JOBS=1 (or no rate model, or nothing else, to run) is a plain `dvc repro`.
 set -euo pipefail
 jobs=${1:-2}
 if [[ $jobs -lt 2 ]]; then
@@ -29,7 +29,7 @@ while grown:
     grown = bool(new)
 print("\n".join(sorted(nodes - later)))
 ')
-if [[ ${#side[@]} -eq 0 ]]; then
+if [[ ${#side[@]} -eq 0 || ${#main[@]} -eq 0 ]]; then  # nothing to run beside the rate models
   exec dvc repro
 fi
 
