@@ -21,14 +21,14 @@ import re, sys
 dot = sys.stdin.read()
 edges = re.findall(r"\"([^\"]+)\" -> \"([^\"]+)\"", dot)
 nodes = set(re.findall(r"^\"([^\"]+)\";$", dot, re.M)) | {n for e in edges for n in e}
-later = {n for n in nodes if n.startswith("rate_model@")}
+later = set(sys.argv[1:])  # the rate models, then everything downstream of them
 grown = True
 while grown:
     new = {b for a, b in edges if a in later} - later
     later |= new
     grown = bool(new)
 print("\n".join(sorted(nodes - later)))
-')
+' "${side[@]}")
 if [[ ${#side[@]} -eq 0 || ${#main[@]} -eq 0 ]]; then  # nothing to run beside the rate models
   exec dvc repro
 fi

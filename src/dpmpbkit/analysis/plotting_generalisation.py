@@ -101,14 +101,15 @@ def plot_standing_bias(result):
     per model and p (designs sharing both share a panel; one line per spine pitch; the grey
     band is ±1 cm), online p in the top row, the nearest trained p below."""
     spines, offsets = result.grid
-    panels = _bias_panels(result)
-    kinds = list(dict.fromkeys(kind for _, kind in panels))
-    cols = max(sum(kind == k for _, kind in panels) for k in kinds)
-    fig, axes = plt.subplots(len(kinds), cols, figsize=(4.4 * cols + 0.4, 3.3 * len(kinds) + 0.3), squeeze=False,
+    rows: dict[str, list[list[str]]] = {}  # p kind -> the designs of each of its panels
+    for designs, kind in _bias_panels(result):
+        rows.setdefault(kind, []).append(designs)
+    cols = max(len(row) for row in rows.values())
+    fig, axes = plt.subplots(len(rows), cols, figsize=(4.4 * cols + 0.4, 3.3 * len(rows) + 0.3), squeeze=False,
                              sharex=True, sharey=True, layout="constrained")
     index = {(s["spine_deg"], s["offset_deg"]): s for s in result.states}
-    for r, kind in enumerate(kinds):
-        row = [designs for designs, k in panels if k == kind]
+    bottom = len(list(rows.values())[-1])  # columns with a panel in the last row
+    for r, (kind, row) in enumerate(rows.items()):
         for c in range(cols):
             ax = axes[r, c]
             if c >= len(row):
@@ -123,7 +124,7 @@ def plot_standing_bias(result):
             ax.set_title(f"{' / '.join(row[c])} design{'s' if len(row[c]) > 1 else ''}:\n"
                          f"{CONTROLLER_LABELS.get(kind, kind)}", fontsize=8)
             ax.grid(alpha=0.3)
-            if r == len(kinds) - 1 or c >= len([d for d, k in panels if k == kinds[-1]]):
+            if r == len(rows) - 1 or c >= bottom:  # the lowest panel of its column
                 ax.set_xlabel(r"ankle offset $\theta^{offset}_{a-p}$ [deg]")
                 ax.xaxis.set_tick_params(labelbottom=True)
         axes[r, 0].set_ylabel("standing 1-step $z_x$ bias [cm]")
