@@ -404,6 +404,8 @@ stages:
       - src/dpmpbkit/stages/e9_generalisation.py
       - data/models/proposed.pt
       - data/models/ours.pt
+      - data/models/ours_member1.pt
+      - data/models/ours_member2.pt
       - metrics/control_setup.json
     params:
       - seed

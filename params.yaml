@@ -136,6 +136,8 @@ train_runs:                           # E2 and E8: one DPMPB per run, trained on
   proposed_nopb: {data: proposed, method: proposed, learn_pb: false, open_loop_steps: 0}   # the no-PB baseline
   shoes: {data: shoes, method: proposed, learn_pb: true, open_loop_steps: 0}   # E8: 12 shoe x posture states
   ours: {data: drawn, method: proposed, learn_pb: true, open_loop_steps: 6}    # ours (E9): drawn body states
+  ours_member1: {data: drawn, method: proposed, learn_pb: true, open_loop_steps: 6}   # ours (E9): the ensemble's other
+  ours_member2: {data: drawn, method: proposed, learn_pb: true, open_loop_steps: 6}   #   members (other training seeds)
 
 drawn_states:                         # ours (E9): the body states of our design's training data, drawn
   n_states: 9                         # continuously with one state per stratum of each axis (a seeded
@@ -158,13 +160,16 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
   gate_pulse_rad: 0.005               # and hold when the model's predicted z_x response to a one-step pulse of
   gate_pulse_min_correlation: 0.8     #   this theta_ref correlates below this with its response at the trained
                                       #   states (chosen on seed 0 from 0.8 / 0.85 / 0.9 / 0.95, README)
-  designs:                            # name: the training run whose model is used, validity gate on/off, and
-                                      #   what acts while the gate holds (none: theta_ref = 0; pd_tuned: E5's PD)
-    paper: {run: proposed, gate: false, fallback: none}   # E1/E2 as the paper ran them (3 x 3 grid of body states)
-    paper_gated: {run: proposed, gate: true, fallback: none}   # ablation: the paper's model with our validity gate
-    drawn: {run: ours, gate: false, fallback: none}       # ablation: our drawn body states and open-loop training, no gate
-    ours: {run: ours, gate: true, fallback: none}         # ours: drawn body states (drawn_states), open-loop training, the gate
-    ours_pd_fallback: {run: ours, gate: true, fallback: pd_tuned}   # ours, the tuned PD acting where the gate holds
+  designs:                            # name: the training run whose model is used (members: the other runs of
+                                      #   an ensemble with it, ours), validity gate on/off, and what acts while
+                                      #   the gate holds (none: theta_ref = 0; pd_tuned: E5's PD)
+    paper: {run: proposed, members: [], gate: false, fallback: none}   # E1/E2 as the paper ran them (3 x 3 grid)
+    paper_gated: {run: proposed, members: [], gate: true, fallback: none}   # ablation: the paper's model, our gate
+    drawn: {run: ours, members: [ours_member1, ours_member2], gate: false, fallback: none}   # ablation: ours, no gate
+    ours: {run: ours, members: [ours_member1, ours_member2], gate: true, fallback: none}   # ours: drawn body states
+                                      #   (drawn_states), open-loop training, an ensemble of 3 models, the gate
+    ours_pd_fallback: {run: ours, members: [ours_member1, ours_member2], gate: true, fallback: pd_tuned}   # ours, the
+                                      #   tuned PD acting where the gate holds
   workers: 2                          # processes running body states in parallel
 
 control_rate:                         # E10 (ours): the push of push.* at (0, 0) at higher control rates

@@ -95,15 +95,16 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
                        pb_online: bool = False, control=None, seed: int = 0):
     """A controller factory by name, as the command line builds it: ``none``, ``pd`` or ``dpmpb``.
 
-    ``dpmpb`` needs ``model_path`` and either ``pb_state_deg`` (the trained p of that
-    (spine, offset)) or ``pb_online`` (p adapted online from 0 in ``body`` first, as in E4).
+    ``dpmpb`` needs ``model_path`` (a model file, or a list of them: their ensemble) and
+    either ``pb_state_deg`` (the trained p of that (spine, offset)) or ``pb_online`` (p
+    adapted online from 0 in ``body`` first, as in E4; each member's own, on the same samples).
     Returns (factory, info) where info says what was used.
     """
     import numpy as np
 
-    from .control import HoldController, PDController, dpmpb_controller_factory
+    from .control import HoldController, PDController, balance_controller_factory
     from .loops import adapt_online
-    from .model import OnlinePBAdapter, TrainedModel
+    from .model import EnsemblePBAdapter, OnlinePBAdapter, TrainedModel
 
     if kind == "none":
         return HoldController, {"controller": "none"}
@@ -114,21 +115,28 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
         return (lambda: PDController(kp, kd, period)), {"controller": "pd", "kp": kp, "kd": kd}
     if kind != "dpmpb":
         raise ValueError(f"unknown controller {kind!r}; choose none, pd or dpmpb")
-    if model_path is None:
+    if not model_path:
         raise ValueError("a dpmpb controller needs a model file (--model data/models/proposed.pt)")
     if (pb_state_deg is None) == (not pb_online):
         raise ValueError("a dpmpb controller needs exactly one of --pb-state SPINE,OFFSET or --pb-online")
-    trained = TrainedModel.load(model_path)
-    if pb_online:
-        adapter = OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), p.online)
-        path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, p.robot, p.shoes, p.collect)
-        pb, source = path[-1], f"online in {body.name} ({falls} falls while adapting)"
-    else:
-        pb, source = trained.pb_of(pb_state_deg), f"trained p of {tuple(pb_state_deg)}"
+    paths = [model_path] if isinstance(model_path, (str, Path)) else list(model_path)
+    trained = [TrainedModel.load(path) for path in paths]
     control = p.control if control is None else control
-    info = {"controller": "dpmpb", "model": str(model_path), "pb": [float(x) for x in pb], "pb_source": source,
+    models = [t.model for t in trained]
+    balance_controller_factory(models, [t.pb[0] for t in trained], control)()  # an ensemble's data checked first
+    if pb_online:
+        adapters = [OnlinePBAdapter(t.model, np.zeros(t.pb.shape[1]), p.online) for t in trained]
+        adapter = adapters[0] if len(adapters) == 1 else EnsemblePBAdapter(adapters)
+        path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, p.robot, p.shoes, p.collect)
+        pbs, source = path[-1].reshape(len(trained), -1), f"online in {body.name} ({falls} falls while adapting)"
+    else:
+        pbs, source = [t.pb_of(pb_state_deg) for t in trained], f"trained p of {tuple(pb_state_deg)}"
+    factory = balance_controller_factory(models, pbs, control)
+    one = len(trained) == 1
+    info = {"controller": "dpmpb", "model": str(paths[0]) if one else [str(x) for x in paths],
+            "pb": [float(x) for x in pbs[0]] if one else [[float(x) for x in pb] for pb in pbs], "pb_source": source,
             "c_f": control.c_f, "c_l": control.c_l, "c_u": control.c_u}
-    return dpmpb_controller_factory(trained.model, pb, control), info
+    return factory, info
 
 
 def _cmd_push(args) -> int:
@@ -161,7 +169,8 @@ def _push_setup(args):
         raise ValueError(f"--link {p.push.link}: no such link (the robot's links are {', '.join(LINKS)})")
     check_body_state(args.spine, args.offset, args.elbow)
     if args.controller == "dpmpb":
-        _existing(args.model, "model file")
+        for path in args.model or []:
+            _existing(path, "model file")
     _writable(args.out, "--out")
     body = BodyState(args.spine, args.offset, args.elbow, p.collect.shoe)
     factory, info = controller_factory(p, args.controller, body, args.kp, args.kd, args.model, args.pb_state,

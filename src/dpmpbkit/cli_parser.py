@@ -122,7 +122,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="none: theta_ref held at 0; pd: PD on z_x; dpmpb: the learned balance controller")
         p.add_argument("--kp", type=finite, help="pd: K_P [rad/m] (required with pd; E5 tuned: metrics/control_setup.json)")
         p.add_argument("--kd", type=finite, help="pd: K_D [rad/(m/s)] (required with pd)")
-        p.add_argument("--model", help="dpmpb: a trained model file, e.g. data/models/proposed.pt")
+        p.add_argument("--model", nargs="+", metavar="FILE",
+                       help="dpmpb: a trained model file, e.g. data/models/proposed.pt; several files trained on the "
+                            "same data: their ensemble (E9's ours: data/models/ours.pt data/models/ours_member1.pt "
+                            "data/models/ours_member2.pt)")
         p.add_argument("--pb-state", type=pair, metavar="SPINE,OFFSET", help="dpmpb: use the trained p of this state")
         p.add_argument("--pb-online", action="store_true", help="dpmpb: adapt p online from 0 in this body state first")
         p.add_argument("--online-epochs", type=int, help=of(
@@ -141,7 +144,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = command("push", "a push test at any body state with any controller; prints the metrics (E_z, E_f, falls) as "
                 "JSON", "python -m dpmpbkit push --spine 2.5 --offset -1 --controller dpmpb "
-                "--model data/models/ours.pt --pb-online --online-epochs 10 --trials 3")
+                "--model data/models/ours.pt data/models/ours_member1.pt data/models/ours_member2.pt --pb-online "
+                "--online-epochs 10 --trials 3")
     push_options(p, True, "save the raw trajectories (.npz)")
 
     p = command("render", "film one push trial (the first trial of push with the same options) as an animated GIF: "

@@ -25,7 +25,7 @@ def tiny(params_dict, tmp_path_factory):
     data["robot"] = dict(data["robot"], settle_s=0.5)
     data["collect"] = dict(data["collect"], steps_per_state=12, spine_pitch_deg=[0.0], ankle_offset_deg=[0.0, 5.0])
     data["train"] = dict(data["train"], epochs=1, sequence_length=4, window_stride=2, holdout_block=4)
-    data["train_runs"] = dict(data["train_runs"], ours=dict(data["train_runs"]["ours"], open_loop_steps=2))
+    data["train_runs"] = {k: dict(v, open_loop_steps=2) if v["data"] == "drawn" else v for k, v in data["train_runs"].items()}
     data["control"] = dict(data["control"], n_epoch=1, n_step=3)
     (work / "params.yaml").write_text(yaml.safe_dump(data))
     assert run("collect", "proposed", "--out", "d.npz", "--quiet", cwd=work)[0] == 0
@@ -51,6 +51,21 @@ def test_push_with_the_dpmpb_controller_prints_metrics_from_the_saved_trajectori
     assert result["controller"] == "dpmpb" and result["pb_source"] == "trained p of (0.0, 5.0)"
     again = push_metrics(PushRecord.load(tiny / "rec.npz"), TENSION)
     assert result["E_z"] == pytest.approx(again["E_z"]) and result["falls"] == again["falls"]
+
+
+def test_several_model_files_are_an_ensemble_each_with_its_own_p(tiny):
+    code, _, err = run("train", "proposed_nopb", "--data", "d.npz", "--out", "m2.pt", "--quiet", cwd=tiny)
+    assert code == 0, err
+    code, out, err = run("push", "--controller", "dpmpb", "--model", "m.pt", "m2.pt", "--pb-state", "0,5",
+                         "--offset", "5", "--trials", "1", "--steps", "3", "--force", "10", "--quiet", cwd=tiny)
+    assert code == 0, err
+    result = json.loads(out)
+    assert result["model"] == ["m.pt", "m2.pt"] and len(result["pb"]) == 2 and result["pb"][1] == [0.0, 0.0]
+    (tiny / "other.yaml").write_text((tiny / "params.yaml").read_text().replace("seed: 0", "seed: 1"))
+    assert run("collect", "proposed", "--params", "other.yaml", "--out", "d_other.npz", "--quiet", cwd=tiny)[0] == 0
+    assert run("train", "proposed", "--data", "d_other.npz", "--out", "m_other.pt", "--quiet", cwd=tiny)[0] == 0
+    code, _, err = run("push", "--controller", "dpmpb", "--model", "m.pt", "m_other.pt", "--pb-online", cwd=tiny)
+    assert code == 2 and "must be trained on the same data" in err
 
 
 def test_bad_controller_arguments_are_clear_errors(tiny):

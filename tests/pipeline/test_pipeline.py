@@ -25,7 +25,8 @@ SMALL = {
     "push": {"trials": 1, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0], "pd_tuning_kd": [0.0],
              "pd_tuning_trials": 1},
     "drawn_states": {"n_states": 2},
-    "train_runs": {"ours": {"data": "drawn", "method": "proposed", "learn_pb": True, "open_loop_steps": 2}},
+    "train_runs": {run: {"data": "drawn", "method": "proposed", "learn_pb": True, "open_loop_steps": 2}
+                   for run in ("ours", "ours_member1", "ours_member2")},  # an ensemble member is the same training
     "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 2.5], "trials": 1, "standing_steps": 4,
                        "online_repeats": 2, "workers": 2},
     "render": {"width_px": 96, "height_px": 72, "fps": 5.0},

@@ -60,6 +60,12 @@ def test_params_yaml_is_valid_and_typed(params):
         ("generalisation.designs.ours.fallback", "pd1", "generalisation.designs.ours.fallback: unknown fallback 'pd1'"),
         ("generalisation.designs.drawn.fallback", "pd_tuned",
          "generalisation.designs.drawn.fallback: a fallback needs the gate"),
+        ("generalisation.designs.ours.members", ["ours", "ours_member1"],
+         "generalisation.designs.ours.members: must be distinct runs other than run 'ours'"),
+        ("generalisation.designs.ours.members", ["proposed"],
+         "generalisation.designs.ours.members: 'proposed' must be a run of train_runs with the same data"),
+        ("generalisation.designs.ours.members", ["ours_member3"],
+         "generalisation.designs.ours.members: 'ours_member3' must be a run of train_runs"),
     ],
 )
 def test_bad_value_is_an_error_naming_the_key(params_dict, path, value, message):

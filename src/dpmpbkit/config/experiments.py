@@ -49,10 +49,12 @@ GATE_FALLBACKS = ("none", "pd_tuned")  # E9: the baselines a holding validity ga
 
 @dataclass(frozen=True)
 class DesignParams:
-    """A training design compared in E9: the training run whose model is used, whether the
-    validity gate (ours) guards its controller, and what acts while the gate holds."""
+    """A training design compared in E9: the training run whose model is used (with
+    ``members``, the first of an ensemble: ours), whether the validity gate (ours) guards
+    its controller, and what acts while the gate holds."""
 
     run: str
+    members: tuple[str, ...]  # further runs, the same training from other seeds: an ensemble with run ([]: one model)
     gate: bool
     fallback: str  # while the gate holds: "none" (theta_ref held at 0) or "pd_tuned" (E5's tuned PD)
 
@@ -60,6 +62,13 @@ class DesignParams:
         _check(self.fallback in GATE_FALLBACKS, "fallback", f"unknown fallback {self.fallback!r}; "
                f"choose from {GATE_FALLBACKS}")
         _check(self.gate or self.fallback == "none", "fallback", "a fallback needs the gate (gate: true)")
+        _check(len(set(self.members)) == len(self.members) and self.run not in self.members, "members",
+               f"must be distinct runs other than run {self.run!r}")
+
+    @property
+    def runs(self) -> tuple[str, ...]:
+        """The training runs of the design's models: run, then its ensemble members."""
+        return (self.run, *self.members)
 
 
 @dataclass(frozen=True)

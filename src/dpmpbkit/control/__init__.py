@@ -5,6 +5,7 @@ controller reaches a model only through the model's own API (``rollout_engine()`
 ``rollout``), never by importing it."""
 
 from .base import Controller, HoldController, check_controller
+from .ensemble import EnsembleBalanceController, balance_controller_factory
 from .gate import PulseCheck, ValidityGate, response_correlation
 from .gradient import GradientBalanceController, dpmpb_controller_factory
 from .loss import learning_rates
@@ -12,6 +13,7 @@ from .pd import PDController
 from .policies import POLICIES, CollectionPolicy, GradualCollection, ProposedCollection, RandomCollection, make_policy
 from .reference import ReferenceGradientController
 
-__all__ = ["Controller", "HoldController", "check_controller", "GradientBalanceController", "ReferenceGradientController",
+__all__ = ["Controller", "HoldController", "check_controller", "GradientBalanceController", "EnsembleBalanceController",
+           "balance_controller_factory", "ReferenceGradientController",
            "PDController", "PulseCheck", "ValidityGate", "response_correlation", "dpmpb_controller_factory", "learning_rates", "CollectionPolicy", "RandomCollection",
            "GradualCollection", "ProposedCollection", "POLICIES", "make_policy"]

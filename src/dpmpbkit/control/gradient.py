@@ -168,6 +168,15 @@ class GradientBalanceController:
         preds, _ = self.engine.rollout(s_n, self.hidden, u, self._pb32)
         return self._gradient_at(preds, 0, u), float(self.compiled_loss(preds, u)[0])
 
+    def _losses(self, s_n, candidates) -> np.ndarray:
+        """L of every candidate u_seq (B, N) from s_n, keeping the forward pass for :meth:`_gradient_of`."""
+        self._preds, _ = self.engine.rollout(s_n, self.hidden, candidates, self._pb32)
+        return self.compiled_loss(self._preds, candidates)
+
+    def _gradient_of(self, row: int, candidates) -> np.ndarray:
+        """dL/du_seq of candidate ``row`` of the last :meth:`_losses`."""
+        return self._gradient_at(self._preds, row, candidates)
+
     def optimise(self, s_n, u_n):
         """N^control_epoch rounds of gradient + best of N_batch learning rates; returns (u_seq, loss, initial loss).
 
@@ -175,18 +184,15 @@ class GradientBalanceController:
         only the others are evaluated; if none of them is better, every further epoch
         would repeat the same candidates, so the rounds stop there (same result).
         """
-        engine, pb = self.engine, self._pb32
         s_n = np.asarray(s_n, dtype=np.float32)
         candidates, row = np.asarray(u_n, dtype=np.float64)[None], 0
-        preds, _ = engine.rollout(s_n, self.hidden, candidates, pb)
-        init_loss = best_loss = float(self.compiled_loss(preds, candidates)[0])
+        init_loss = best_loss = float(self._losses(s_n, candidates)[0])
         u_best = candidates[0]
         step_gammas = self.gammas[self.gammas > 0]
         for _ in range(self.params.n_epoch):
-            grad = self._gradient_at(preds, row, candidates)
+            grad = self._gradient_of(row, candidates)
             candidates = u_best[None] - step_gammas[:, None] * grad[None]
-            preds, _ = engine.rollout(s_n, self.hidden, candidates, pb)
-            losses = self.compiled_loss(preds, candidates)
+            losses = self._losses(s_n, candidates)
             row = int(np.argmin(losses))
             if not losses[row] < best_loss:
                 break

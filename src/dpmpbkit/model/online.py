@@ -123,3 +123,36 @@ class OnlinePBAdapter:
                 self.last_loss = loss
         self.updates += 1
         return True
+
+
+class EnsemblePBAdapter:
+    """Online p of every member of an ensemble (ours), each by its own :class:`OnlinePBAdapter`
+    on the same samples: the paper's update per member, W frozen. ``pb`` is the members' p
+    one after the other (members x N_p values); :meth:`member_pbs` splits it."""
+
+    def __init__(self, adapters: list[OnlinePBAdapter]):
+        if not adapters:
+            raise ValueError("an ensemble adapter needs at least one member")
+        self.adapters = adapters
+
+    @property
+    def pb(self) -> np.ndarray:
+        return np.concatenate([a.pb for a in self.adapters])
+
+    @property
+    def last_loss(self) -> float:
+        """The members' mean buffer loss at their last update."""
+        return float(np.mean([a.last_loss for a in self.adapters]))
+
+    def member_pbs(self, pb) -> np.ndarray:
+        """``pb`` (as :attr:`pb` gives it) as (members, N_p)."""
+        return np.asarray(pb, dtype=np.float64).reshape(len(self.adapters), -1)
+
+    def reset_buffer(self) -> None:
+        for a in self.adapters:
+            a.reset_buffer()
+
+    def observe(self, s, u) -> bool:
+        """Give the sample to every member (each updates its p past N_thre); True if they updated."""
+        updated = [a.observe(s, u) for a in self.adapters]
+        return all(updated)

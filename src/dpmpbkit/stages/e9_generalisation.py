@@ -6,9 +6,11 @@ drawn states; the validity gate on or off, holding theta_ref = 0 or handing over
 tuned PD where it holds) DPMPB with p found online in that state (from p = 0, then the push) and
 DPMPB with the trained p of the nearest trained state. Every controller at a state meets
 the same seeded trials; the validity gate's pulse criterion compares with the model's
-response at its trained states (:func:`pulse_reference`). Also per state: the model's 1-step z_x error while standing (its
-bias says whether the model knows this body) and the spread of online p over repeats
-from different seeds.
+response at its trained states (:func:`pulse_reference`). A design with ``members`` uses an
+ensemble of models (ours): each member's p adapted online on the same samples, the
+controller on their mean loss, the gate on their mean prediction. Also per state: the
+model's 1-step z_x error while standing (its bias says whether the model knows this body)
+and the spread of online p over repeats from different seeds.
 """
 
 from __future__ import annotations
@@ -22,10 +24,11 @@ import numpy as np
 from ..analysis.metrics import clearly_below, push_metrics
 from ..config import (CollectParams, ControlParams, GeneralisationParams, OnlineParams, PushParams, RobotParams,
                       ShoeParams)
-from ..control import GradientBalanceController, HoldController, PDController, PulseCheck, ValidityGate
+from ..control import (GradientBalanceController, HoldController, PDController, PulseCheck, ValidityGate,
+                       balance_controller_factory)
 from ..io import read_json, write_json
 from ..loops import online_end_points, push_test
-from ..model import OnlinePBAdapter, TrainedModel
+from ..model import EnsemblePBAdapter, OnlinePBAdapter, TrainedModel
 from ..robot import STATE_LAYOUT, TENSION, BodyState, Humanoid, nearest_state_index
 from ..seeding import stream_seed
 
@@ -38,22 +41,27 @@ class GeneralisationResult:
     summary: dict  # per controller: mean and worst ratio to None, falls, states better / worse
     trained_states: dict[str, list[list[float]]]  # design -> its training body states (spine, offset)
     grid: tuple[tuple[float, ...], tuple[float, ...]]  # (spine values, offset values)
-    pulse_reference_m: dict[str, list[float]]  # training run -> the gate's reference pulse response
+    pulse_reference_m: dict[str, list[float]]  # training run (the first of an ensemble) -> the gate's reference pulse response
 
 
-def standing_z_error(model, pb, robot: RobotParams, shoes, body: BodyState, steps: int, seed: int) -> dict:
-    """The model's 1-step z_x prediction error (m) while the robot stands at theta_ref = 0 in
+def standing_z_error(models, pbs, robot: RobotParams, shoes, body: BodyState, steps: int, seed: int) -> dict:
+    """The 1-step z_x prediction error (m) of ``models`` (one, or an ensemble: their mean
+    prediction), ``pbs[k]`` for ``models[k]``, while the robot stands at theta_ref = 0 in
     ``body``, teacher-forced along the real trajectory; the first 3 steps (LSTM warm-up) left out."""
     humanoid = Humanoid(robot, shoes, body, seed=seed)
     s = [humanoid.reset()]
     for _ in range(steps):
         s.append(humanoid.step(0.0))
     s = np.array(s)
-    mean, std = model.s_mean.double().numpy(), model.s_std.double().numpy()
-    u_n = np.full(steps, (0.0 - float(model.u_mean[0])) / float(model.u_std[0]))
-    engine = model.rollout_engine()
-    preds, _ = engine.sequence((s[:-1] - mean) / std, u_n, np.asarray(pb, dtype=np.float64), engine.initial_hidden())
-    err = (np.asarray(preds[:, 0], dtype=np.float64) * std[0] + mean[0] - s[1:, 0])[3:]
+    errors = []
+    for model, pb in zip(models, pbs):
+        mean, std = model.s_mean.double().numpy(), model.s_std.double().numpy()
+        u_n = np.full(steps, (0.0 - float(model.u_mean[0])) / float(model.u_std[0]))
+        engine = model.rollout_engine()
+        preds, _ = engine.sequence((s[:-1] - mean) / std, u_n, np.asarray(pb, dtype=np.float64),
+                                   engine.initial_hidden())
+        errors.append((np.asarray(preds[:, 0], dtype=np.float64) * std[0] + mean[0] - s[1:, 0])[3:])
+    err = np.mean(errors, axis=0)
     return {"bias_m": float(err.mean()), "rms_m": float(np.sqrt(np.mean(err ** 2)))}
 
 
@@ -74,12 +82,14 @@ def pulse_reference(trained, robot: RobotParams, shoes, control: ControlParams, 
     return np.mean(responses, axis=0)
 
 
-def _controller(model, pb, control: ControlParams, pulse: PulseCheck | None, g: GeneralisationParams,
+def _controller(models, pbs, control: ControlParams, pulse: PulseCheck | None, g: GeneralisationParams,
                 collect: CollectParams, gates: list, fallback=None):
-    """A factory of DPMPB controllers; with ``pulse``, inside the validity gate, which hands
-    over to ``fallback()`` (a baseline's factory) where it holds, if one is given."""
+    """A factory of DPMPB controllers (one model, or an ensemble); with ``pulse``, inside the
+    validity gate, which hands over to ``fallback()`` (a baseline's factory) where it holds, if one is given."""
+    balance = balance_controller_factory(models, pbs, control, STATE_LAYOUT)
+
     def make():
-        inner = GradientBalanceController(model, pb, control, STATE_LAYOUT)
+        inner = balance()
         if pulse is None:
             return inner
         wrapped = ValidityGate(inner, g.gate_threshold_m, g.gate_window, collect.theta_min_rad, collect.theta_max_rad,
@@ -87,6 +97,20 @@ def _controller(model, pb, control: ControlParams, pulse: PulseCheck | None, g: 
         gates.append(wrapped)
         return wrapped
     return make
+
+
+def online_spread(ends, members: int) -> float:
+    """The largest distance between end points of online p from different seeds (PB units);
+    for an ensemble, per member (each has its own p space), averaged over the members."""
+    ends = np.asarray(ends).reshape(len(ends), members, -1)
+    return float(np.mean([max(np.linalg.norm(a - b) for a in ends[:, k] for b in ends[:, k])
+                          for k in range(members)]))
+
+
+def _adapter(trained: list, adaptation: OnlineParams):
+    """An online PB adapter for one model or an ensemble, from p = 0."""
+    adapters = [OnlinePBAdapter(t.model, np.zeros(t.pb.shape[1]), adaptation) for t in trained]
+    return adapters[0] if len(adapters) == 1 else EnsemblePBAdapter(adapters)
 
 
 def _state_job(job: tuple[int, float, float]) -> dict:
@@ -111,30 +135,31 @@ def _state_job(job: tuple[int, float, float]) -> dict:
     row = {"spine_deg": spine, "offset_deg": offset, "runs": {"none": pushed(HoldController),
                                                                "pd_tuned": pushed(baselines["pd_tuned"])},
            "standing_z_error": {}, "online_pb": {}, "online_spread": {}, "online_falls": {}, "trained": {}}
-    online: dict[str, tuple] = {}  # per training run (end points, falls): the designs sharing a model share its online p
+    online: dict[tuple, tuple] = {}  # per model(s) (end points, falls): the designs sharing them share online p
     for name, (trained, pulse, fallback) in c["designs"].items():
-        if trained.run not in online:
+        runs, models = tuple(t.run for t in trained), [t.model for t in trained]
+        if runs not in online:
             seeds = [stream_seed(c["seed"], "generalisation_online", index, r) for r in range(g.online_repeats)]
-            adaptation = dataclasses.replace(online_params, n_epoch=g.online_epochs[trained.run])
-            online[trained.run] = online_end_points(
-                lambda: OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), adaptation), body, seeds,
-                adaptation.control_steps, robot, shoes, collect)
-        ends, falls = online[trained.run]
-        row["online_pb"][name] = ends.tolist()
+            adaptation = dataclasses.replace(online_params, n_epoch=g.online_epochs[runs[0]])
+            online[runs] = online_end_points(lambda: _adapter(trained, adaptation), body, seeds,
+                                             adaptation.control_steps, robot, shoes, collect)
+        ends, falls = online[runs]
+        row["online_pb"][name] = ends.tolist()  # an ensemble's: the members' p one after the other
         row["online_falls"][name] = int(falls)
-        row["online_spread"][name] = float(max(np.linalg.norm(a - b) for a in ends for b in ends))
-        near = nearest_state_index(trained.grid, (spine, offset))
-        row["trained"][name] = bool(np.allclose(trained.grid[near], (spine, offset)))
-        for kind, pb in (("online", ends[0]), ("nearest", trained.pb[near])):
+        row["online_spread"][name] = online_spread(ends, len(trained))
+        grid = trained[0].grid
+        near = nearest_state_index(grid, (spine, offset))
+        row["trained"][name] = bool(np.allclose(grid[near], (spine, offset)))
+        for kind, pbs in (("online", ends[0].reshape(len(trained), -1)), ("nearest", [t.pb[near] for t in trained])):
             gates: list = []
-            m = pushed(_controller(trained.model, pb, control, pulse, g, collect, gates, baselines[fallback]))
+            m = pushed(_controller(models, pbs, control, pulse, g, collect, gates, baselines[fallback]))
             if pulse is not None:
                 m["gate_held_steps"] = int(sum(x.held_steps for x in gates))
                 m["gate_clipped_steps"] = int(sum(x.clipped_steps for x in gates))
                 m["gate_pulse_correlation"] = float(np.mean([c for x in gates for c in x.pulse_correlations]))
             row["runs"][f"{name}_{kind}"] = m
             row["standing_z_error"][f"{name}_{kind}"] = standing_z_error(
-                trained.model, pb, robot, shoes, body, g.standing_steps, trial_seed)
+                models, pbs, robot, shoes, body, g.standing_steps, trial_seed)
     none = row["runs"]["none"]
     for m in row["runs"].values():
         m["ratio_to_none"] = m["E_z"] / none["E_z"]
@@ -184,11 +209,17 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
 
     g = generalisation
     tuned = read_json(control_setup_path)["pd_tuned"]
-    runs = dict.fromkeys(d.run for d in g.designs.values())  # in the order of the designs
+    runs = dict.fromkeys(r for d in g.designs.values() for r in d.runs)  # in the order of the designs
     models = {run: TrainedModel.load(Path(model_dir) / f"{run}.pt") for run in runs}
-    references = {run: pulse_reference(models[run], robot, shoes, control, push.standing_steps, g.gate_pulse_rad, seed)
-                  for run in dict.fromkeys(d.run for d in g.designs.values() if d.gate)}
-    designs = {name: (models[d.run], PulseCheck(references[d.run], g.gate_pulse_rad, g.gate_pulse_min_correlation)
+    for d in g.designs.values():
+        for member in d.members:
+            if not np.array_equal(models[member].grid, models[d.run].grid):
+                raise ValueError(f"ensemble member {member} was trained on other body states than {d.run}")
+    references = {d.runs: np.mean([pulse_reference(models[r], robot, shoes, control, push.standing_steps,
+                                                   g.gate_pulse_rad, seed) for r in d.runs], axis=0)
+                  for d in g.designs.values() if d.gate}  # an ensemble's: its members' mean response
+    designs = {name: ([models[r] for r in d.runs], PulseCheck(references[d.runs], g.gate_pulse_rad,
+                                                                 g.gate_pulse_min_correlation)
                       if d.gate else None, d.fallback) for name, d in g.designs.items()}
     _CONTEXT.update(seed=seed, robot=robot, shoes=shoes, collect=collect, online=online, control=control, push=push,
                     g=g, designs=designs, pd_gains=(tuned["kp"], tuned["kd"]))
@@ -207,10 +238,10 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
                 states.append(row)
                 bar.update(1)
     bar.close()
-    trained_states = {name: trained.grid.tolist() for name, (trained, _, _) in designs.items()}
+    trained_states = {name: trained[0].grid.tolist() for name, (trained, _, _) in designs.items()}
     return GeneralisationResult(states, summarise(states), trained_states,
                                 (tuple(g.spine_pitch_deg), tuple(g.ankle_offset_deg)),
-                                {run: ref.tolist() for run, ref in references.items()})
+                                {runs[0]: ref.tolist() for runs, ref in references.items()})
 
 
 def figures(result: GeneralisationResult) -> dict:
