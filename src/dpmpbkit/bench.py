@@ -158,6 +158,48 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20, control=N
     }
 
 
+def bench_ensemble(params, steps: int = 300) -> dict:
+    """E9's ``ours`` design at its control rate (ms): the control step of the ensemble of its
+    models (the pipeline's model files) and one online update of every member, with the
+    design's passes per sample, on recorded states of its training data."""
+    from pathlib import Path
+
+    import torch
+
+    from .control import balance_controller_factory
+    from .data import Dataset
+    from .model import EnsemblePBAdapter, OnlinePBAdapter, TrainedModel
+
+    design = params.generalisation.designs["ours"]
+    paths = [Path(f"data/models/{run}.pt") for run in design.runs]
+    data_path = Path(f"data/collect/{params.train_runs[design.run].data}.npz")
+    missing = [str(p) for p in paths + [data_path] if not p.exists()]
+    if missing:
+        raise FileNotFoundError(f"bench ensemble needs the pipeline's files ({', '.join(missing)}): run make repro")
+    torch.set_num_threads(1)
+    trained = [TrainedModel.load(p) for p in paths]
+    data = Dataset.load(data_path)
+    s = data.s[len(data.s) // 3:]
+    controller = balance_controller_factory([t.model for t in trained], [t.pb[0] for t in trained], params.control)()
+    controller.reset(s[0, :2])
+    controller.act(s[0])
+    control_ms = []
+    for i in range(1, steps + 1):
+        t = time.perf_counter()
+        controller.act(s[i % len(s)])
+        control_ms.append((time.perf_counter() - t) * 1e3)
+    online = dataclasses.replace(params.online, n_epoch=params.generalisation.online_epochs[design.run])
+    adapter = EnsemblePBAdapter([OnlinePBAdapter(t.model, np.zeros(t.pb.shape[1]), online) for t in trained])
+    online_ms = []
+    for i in range(online.n_thre + 30):
+        t = time.perf_counter()
+        if adapter.observe(s[i % len(s)], data.u[i % len(s), 0]):
+            online_ms.append((time.perf_counter() - t) * 1e3)
+    return {"members": len(trained), "online_epochs": online.n_epoch, "period_ms": params.robot.control_period_s * 1e3,
+            "control_ms_median": float(np.median(control_ms)), "control_ms_p90": float(np.percentile(control_ms, 90)),
+            "online_update_ms_median": float(np.median(online_ms))}
+
+
 def bench_kernels(params, repeats: int = 300) -> dict:
     """Microseconds of the products of one rollout (9 candidates x N_step steps at the paper's
     sizes) and of tanh over as many numbers as that rollout's layers produce."""
@@ -275,6 +317,12 @@ def main(parts: list[str] | None = None) -> int:
             old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
             write_json("metrics/bench.json", {**{k: r[k] for k in BENCH_JSON_KEYS},
                                               **({"rates": old["rates"]} if "rates" in old else {})})
+        elif part == "ensemble":
+            r = bench_ensemble(params)
+            print(f"E9's ours design, one thread: {r['members']} models, {r['online_epochs']} online passes per sample")
+            print(f"  ensemble control step   {r['control_ms_median']:8.2f} ms median, {r['control_ms_p90']:.2f} ms p90")
+            print(f"  online update, all      {r['online_update_ms_median']:8.2f} ms median "
+                  f"(with the control step: of the {r['period_ms']:.0f} ms period)")
         elif part == "kernels":
             r = bench_kernels(params)
             print(f"inside one rollout of {params.control.n_batch - 1} candidates x {params.control.n_step} steps "
@@ -292,7 +340,7 @@ def main(parts: list[str] | None = None) -> int:
             r = bench_train(params)
             print(f"training one DPMPB ({r['epochs']} epochs, proposed data): {r['train_s']:.1f} s")
         else:
-            print(f"unknown benchmark part {part!r}; known: sim, control, kernels, train", file=sys.stderr)
+            print(f"unknown benchmark part {part!r}; known: sim, control, ensemble, kernels, train", file=sys.stderr)
             return 2
     return 0
 

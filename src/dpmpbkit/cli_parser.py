@@ -195,9 +195,10 @@ def build_parser() -> argparse.ArgumentParser:
     params_option(p)
 
     p = command("bench", "benchmarks that print figures: sim (physics), control (the balance controller against "
-                "the paper-style loop), kernels, train", "python -m dpmpbkit bench control\n"
+                "the paper-style loop), ensemble (E9's ours: its models' ensemble), kernels, train",
+                "python -m dpmpbkit bench control\n"
                 "  python -m dpmpbkit bench control --rate 100   # E10: at 100 Hz, both horizons")
-    p.add_argument("parts", nargs="*", default=["sim"], choices=["sim", "control", "kernels", "train"],
+    p.add_argument("parts", nargs="*", default=["sim"], choices=["sim", "control", "ensemble", "kernels", "train"],
                    help="what to measure")
     p.add_argument("--rate", type=finite, nargs="+", metavar="HZ",
                    help="with control: E10's control rates to measure (control_rate.periods_s, e.g. 5 15 50 100)")

@@ -77,3 +77,8 @@ def test_bad_controller_arguments_are_clear_errors(tiny):
     assert code == 2 and "does not exist" in err
     code, _, err = run("push", "--shoe", "Flip-Flop", cwd=tiny)
     assert code == 2 and "Flip-Flop" in err
+
+
+def test_the_ensemble_benchmark_names_the_pipeline_files_it_lacks(tiny):
+    code, _, err = run("bench", "ensemble", cwd=tiny)
+    assert code == 2 and "data/models/ours_member1.pt" in err and "make repro" in err
