@@ -320,7 +320,8 @@ def main(parts: list[str] | None = None) -> int:
         elif part == "ensemble":
             r = bench_ensemble(params)
             print(f"E9's ours design, one thread: {r['members']} models, {r['online_epochs']} online passes per sample")
-            print(f"  ensemble control step   {r['control_ms_median']:8.2f} ms median, {r['control_ms_p90']:.2f} ms p90")
+            print(f"  ensemble control step   {r['control_ms_median']:8.2f} ms median, "
+                  f"{r['control_ms_p90']:.2f} ms p90")
             print(f"  online update, all      {r['online_update_ms_median']:8.2f} ms median "
                   f"(with the control step: of the {r['period_ms']:.0f} ms period)")
         elif part == "kernels":

@@ -30,3 +30,13 @@ def test_a_different_p_gives_its_own_panel():
     result = _result({"ours_online": 0.0, "drawn_online": 0.0})
     result.states[0]["standing_z_error"]["drawn_online"]["bias_m"] += 1e-9
     assert len(_bias_panels(result)) == 2
+
+
+def test_an_ensemble_design_says_how_many_models_it_runs():
+    result = _result({"paper_online": 0.02, "ours_online": 0.0})
+    result.design_runs = {"paper": ["proposed"], "ours": ["ours", "ours_member1", "ours_member2"]}
+    fig = plot_standing_bias(result)
+    titles = [ax.get_title() for ax in fig.axes if ax.get_visible()]
+    assert any(t.startswith("ours design (ensemble of 3 models):") for t in titles)
+    assert any(t.startswith("paper design:") for t in titles)
+    plt.close(fig)

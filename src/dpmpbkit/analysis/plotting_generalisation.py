@@ -14,11 +14,17 @@ CONTROLLER_LABELS = {"pd_tuned": "tuned PD", "online": "DPMPB, p online in the s
                      "nearest": "DPMPB, p of the nearest trained state"}
 
 
-def _label(run: str) -> str:
+def _models(result, design: str) -> str:
+    """" (ensemble of n models)" for a design run on several models, else nothing."""
+    n = len(getattr(result, "design_runs", {}).get(design, ()))
+    return f" (ensemble of {n} models)" if n > 1 else ""
+
+
+def _label(run: str, result) -> str:
     if run in CONTROLLER_LABELS:
         return CONTROLLER_LABELS[run]
     design, _, kind = run.rpartition("_")
-    return f"{design} design: {CONTROLLER_LABELS.get(kind, kind)}"
+    return f"{design} design{_models(result, design)}: {CONTROLLER_LABELS.get(kind, kind)}"
 
 
 def plot_generalisation(result):
@@ -65,8 +71,9 @@ def plot_generalisation(result):
                     label="trained states")
             ax.legend(loc="lower right", fontsize=6)
         s = result.summary[run]
-        ax.set_title(f"{_label(run)}\nmean {s['mean_ratio']:.2f}, worst {s['worst_ratio']:.2f}, falls {s['falls']}, "
-                     f"better/worse than None in {s['states_better_than_none']}/{s['states_worse_than_none']}",
+        ax.set_title(f"{_label(run, result)}\nmean {s['mean_ratio']:.2f}, worst {s['worst_ratio']:.2f}, "
+                     f"falls {s['falls']}, better/worse than None in "
+                     f"{s['states_better_than_none']}/{s['states_worse_than_none']}",
                      fontsize=8)
         ax.set_xlabel(r"ankle offset $\theta^{offset}_{a-p}$ [deg]")
         ax.set_ylabel(r"spine pitch $\theta_{s-p}$ [deg]")
@@ -121,7 +128,8 @@ def plot_standing_bias(result):
                 ax.plot(offsets, bias, "o-", ms=3, lw=1.0, color=plt.cm.viridis(k / max(1, len(spines) - 1)),
                         label=f"spine {sp:g}°")
             ax.axhline(0, color="0.4", lw=0.6)
-            ax.set_title(f"{' / '.join(row[c])} design{'s' if len(row[c]) > 1 else ''}:\n"
+            plural = "s" if len(row[c]) > 1 else ""
+            ax.set_title(f"{' / '.join(row[c])} design{plural}{_models(result, row[c][0])}:\n"
                          f"{CONTROLLER_LABELS.get(kind, kind)}", fontsize=8)
             ax.grid(alpha=0.3)
             if r == len(rows) - 1 or c >= bottom:  # the lowest panel of its column

@@ -289,7 +289,8 @@ class Params:
             _check(design.run in self.train_runs, f"generalisation.designs.{name}.run",
                    f"{design.run!r} is not a run of train_runs")
             for member in design.members:
-                _check(self.train_runs.get(member) == self.train_runs[design.run], f"generalisation.designs.{name}.members",
+                _check(self.train_runs.get(member) == self.train_runs[design.run],
+                       f"generalisation.designs.{name}.members",
                        f"{member!r} must be a run of train_runs with the same data, method, learn_pb and "
                        f"open_loop_steps as {design.run!r} (an ensemble member differs only by its training seed)")
         _check(self.collect.shoe in self.shoes, "collect.shoe", f"{self.collect.shoe!r} is not in shoes")

@@ -41,7 +41,8 @@ class GeneralisationResult:
     summary: dict  # per controller: mean and worst ratio to None, falls, states better / worse
     trained_states: dict[str, list[list[float]]]  # design -> its training body states (spine, offset)
     grid: tuple[tuple[float, ...], tuple[float, ...]]  # (spine values, offset values)
-    pulse_reference_m: dict[str, list[float]]  # training run (the first of an ensemble) -> the gate's reference pulse response
+    pulse_reference_m: dict[str, list[float]]  # training run (an ensemble's first) -> the gate's reference
+    design_runs: dict[str, list[str]]  # design -> the training runs of its models (several: an ensemble)
 
 
 def standing_z_error(models, pbs, robot: RobotParams, shoes, body: BodyState, steps: int, seed: int) -> dict:
@@ -241,7 +242,8 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     trained_states = {name: trained[0].grid.tolist() for name, (trained, _, _) in designs.items()}
     return GeneralisationResult(states, summarise(states), trained_states,
                                 (tuple(g.spine_pitch_deg), tuple(g.ankle_offset_deg)),
-                                {runs[0]: ref.tolist() for runs, ref in references.items()})
+                                {runs[0]: ref.tolist() for runs, ref in references.items()},
+                                {name: list(d.runs) for name, d in g.designs.items()})
 
 
 def figures(result: GeneralisationResult) -> dict:
@@ -259,7 +261,7 @@ def save(result: GeneralisationResult, metrics_path: str | Path, states_path: st
 
     write_json(metrics_path, {"summary": result.summary})
     write_json(states_path, {"states": result.states, "trained_states": result.trained_states,
-                             "pulse_reference_m": result.pulse_reference_m,
+                             "pulse_reference_m": result.pulse_reference_m, "design_runs": result.design_runs,
                              "grid": {"spine_pitch_deg": list(result.grid[0]),
                                       "ankle_offset_deg": list(result.grid[1])}})
     figs = figures(result)
