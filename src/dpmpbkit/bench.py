@@ -322,8 +322,8 @@ def main(parts: list[str] | None = None) -> int:
             print(f"E9's ours design, one thread: {r['members']} models, {r['online_epochs']} online passes per sample")
             print(f"  ensemble control step   {r['control_ms_median']:8.2f} ms median, "
                   f"{r['control_ms_p90']:.2f} ms p90")
-            print(f"  online update, all      {r['online_update_ms_median']:8.2f} ms median "
-                  f"(with the control step: of the {r['period_ms']:.0f} ms period)")
+            print(f"  online update, members  {r['online_update_ms_median']:8.2f} ms median "
+                  f"(the control period: {r['period_ms']:.0f} ms)")
         elif part == "kernels":
             r = bench_kernels(params)
             print(f"inside one rollout of {params.control.n_batch - 1} candidates x {params.control.n_step} steps "
