@@ -95,6 +95,19 @@ def _model_and_states(params, model_path=None):
     return model, pb, data, source
 
 
+def _step_times_ms(controller, s, n: int) -> np.ndarray:
+    """Milliseconds of each of ``n`` control steps of ``controller`` on the recorded states ``s``
+    (after a reset and one untimed step)."""
+    controller.reset(s[0, :2])
+    controller.act(s[0])
+    times = []
+    for i in range(1, n + 1):
+        t = time.perf_counter()
+        controller.act(s[i % len(s)])
+        times.append(time.perf_counter() - t)
+    return np.array(times) * 1e3
+
+
 BENCH_JSON_KEYS = ("control_ms_median", "control_ms_p90", "control_warmup_s", "reference_ms_median", "speedup",
                    "online_update_ms_median")
 
@@ -121,23 +134,13 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20, control=N
     fast.act(s[0])
     warmup = time.perf_counter() - t0
 
-    def timed(ctrl, n):
-        ctrl.reset(s[0, :2])
-        ctrl.act(s[0])
-        times = []
-        for i in range(1, n + 1):
-            t = time.perf_counter()
-            ctrl.act(s[i % len(s)])
-            times.append(time.perf_counter() - t)
-        return np.array(times) * 1e3
-
-    fast_ms = timed(fast, steps)
+    fast_ms = _step_times_ms(fast, s, steps)
     t0 = time.perf_counter()
     reference = ReferenceGradientController(model, pb, params.control, STATE_LAYOUT)
     reference.reset(s[0, :2])
     reference.act(s[0])
     reference_warmup = time.perf_counter() - t0
-    ref_ms = timed(reference, reference_steps)
+    ref_ms = _step_times_ms(reference, s, reference_steps)
     adapter = OnlinePBAdapter(model, np.zeros(params.model.n_pb), online)
     online_ms = []
     for i in range(online.n_thre + 60):
@@ -181,13 +184,7 @@ def bench_ensemble(params, steps: int = 300) -> dict:
     data = Dataset.load(data_path)
     s = data.s[len(data.s) // 3:]
     controller = balance_controller_factory([t.model for t in trained], [t.pb[0] for t in trained], params.control)()
-    controller.reset(s[0, :2])
-    controller.act(s[0])
-    control_ms = []
-    for i in range(1, steps + 1):
-        t = time.perf_counter()
-        controller.act(s[i % len(s)])
-        control_ms.append((time.perf_counter() - t) * 1e3)
+    control_ms = _step_times_ms(controller, s, steps)
     online = dataclasses.replace(params.online, n_epoch=params.generalisation.online_epochs[design.run])
     adapter = EnsemblePBAdapter([OnlinePBAdapter(t.model, np.zeros(t.pb.shape[1]), online) for t in trained])
     online_ms = []
