@@ -135,7 +135,9 @@ def test_a_second_repro_has_nothing_to_do(pipeline):
 def test_every_executed_notebook_shows_its_figures(pipeline):
     """Figures are shown from the stage's result as PNG outputs, whatever matplotlib's backend."""
     executed = sorted((pipeline / "outputs/notebooks").glob("*.ipynb"))
-    assert len(executed) == 23
+    lock = yaml.safe_load((pipeline / "dvc.lock").read_text())["stages"]
+    listed = {o["path"] for stage in lock.values() for o in stage.get("outs", []) if o["path"].endswith(".ipynb")}
+    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 25  # 8 trainings
     for nb in (n for n in executed if n.name != "08_summary.ipynb"):  # the summary is tables only
         doc = json.loads(nb.read_text())
         images = sum("image/png" in o.get("data", {}) for c in doc["cells"] for o in c.get("outputs", []))
