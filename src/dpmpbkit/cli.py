@@ -100,11 +100,9 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     adapted online from 0 in ``body`` first, as in E4; each member's own, on the same samples).
     Returns (factory, info) where info says what was used.
     """
-    import numpy as np
-
     from .control import HoldController, PDController, balance_controller_factory
     from .loops import adapt_online
-    from .model import EnsemblePBAdapter, OnlinePBAdapter, TrainedModel
+    from .model import TrainedModel, online_adapter
 
     if kind == "none":
         return HoldController, {"controller": "none"}
@@ -125,8 +123,7 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     models = [t.model for t in trained]
     balance_controller_factory(models, [t.pb[0] for t in trained], control)()  # an ensemble's data checked first
     if pb_online:
-        adapters = [OnlinePBAdapter(t.model, np.zeros(t.pb.shape[1]), p.online) for t in trained]
-        adapter = adapters[0] if len(adapters) == 1 else EnsemblePBAdapter(adapters)
+        adapter = online_adapter(models, trained[0].pb.shape[1], p.online)
         path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, p.robot, p.shoes, p.collect)
         pbs, source = path[-1].reshape(len(trained), -1), f"online in {body.name} ({falls} falls while adapting)"
     else:

@@ -109,3 +109,12 @@ def test_the_online_spread_of_an_ensemble_is_its_members_mean_spread():
     ends = np.array([[0.0, 0.0, 5.0, 5.0], [3.0, 4.0, 5.0, 6.0], [0.0, 1.0, 5.0, 5.0]])  # 3 seeds x 2 members x N_p 2
     assert online_spread(ends, 2) == pytest.approx((5.0 + 1.0) / 2)
     assert online_spread(ends[:, :2], 1) == pytest.approx(5.0)
+
+
+def test_online_adapter_is_the_paper_adapter_for_one_model_and_an_ensemble_for_several():
+    from dpmpbkit.model import online_adapter
+
+    models = _models(2)
+    one, both = online_adapter(models[:1], 2, PARAMS.online), online_adapter(models, 2, PARAMS.online)
+    assert isinstance(one, OnlinePBAdapter) and isinstance(both, EnsemblePBAdapter)
+    assert both.pb.shape == (4,) and not both.pb.any()

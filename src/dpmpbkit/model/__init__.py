@@ -5,9 +5,9 @@ config, io, robot and data."""
 from .artifact import TrainedModel
 from .dpmpb import DPMPB
 from .engine import RolloutEngine
-from .online import EnsemblePBAdapter, OnlinePBAdapter
+from .online import EnsemblePBAdapter, OnlinePBAdapter, online_adapter
 from .training import TrainingDiverged, TrainResult, evaluate, train_dpmpb
 from .warmup import warm_up
 
-__all__ = ["DPMPB", "RolloutEngine", "warm_up", "OnlinePBAdapter", "EnsemblePBAdapter", "TrainedModel", "TrainResult",
+__all__ = ["DPMPB", "RolloutEngine", "warm_up", "OnlinePBAdapter", "EnsemblePBAdapter", "online_adapter", "TrainedModel", "TrainResult",
            "TrainingDiverged", "evaluate", "train_dpmpb"]

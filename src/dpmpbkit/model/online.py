@@ -156,3 +156,10 @@ class EnsemblePBAdapter:
         """Give the sample to every member (each updates its p past N_thre); True if they updated."""
         updated = [a.observe(s, u) for a in self.adapters]
         return all(updated)
+
+
+def online_adapter(models, n_pb: int, params: OnlineParams):
+    """Online p from p = 0: an :class:`OnlinePBAdapter` for one model, an
+    :class:`EnsemblePBAdapter` for several (each member its own p)."""
+    adapters = [OnlinePBAdapter(m, np.zeros(n_pb), params) for m in models]
+    return adapters[0] if len(adapters) == 1 else EnsemblePBAdapter(adapters)

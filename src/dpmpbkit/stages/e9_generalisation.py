@@ -28,7 +28,7 @@ from ..control import (GradientBalanceController, HoldController, PDController, 
                        balance_controller_factory)
 from ..io import read_json, write_json
 from ..loops import online_end_points, push_test
-from ..model import EnsemblePBAdapter, OnlinePBAdapter, TrainedModel
+from ..model import TrainedModel, online_adapter
 from ..robot import STATE_LAYOUT, TENSION, BodyState, Humanoid, nearest_state_index
 from ..seeding import stream_seed
 
@@ -108,12 +108,6 @@ def online_spread(ends, members: int) -> float:
                           for k in range(members)]))
 
 
-def _adapter(trained: list, adaptation: OnlineParams):
-    """An online PB adapter for one model or an ensemble, from p = 0."""
-    adapters = [OnlinePBAdapter(t.model, np.zeros(t.pb.shape[1]), adaptation) for t in trained]
-    return adapters[0] if len(adapters) == 1 else EnsemblePBAdapter(adapters)
-
-
 def _state_job(job: tuple[int, float, float]) -> dict:
     """Everything E9 measures at one body state."""
     import torch
@@ -142,7 +136,8 @@ def _state_job(job: tuple[int, float, float]) -> dict:
         if runs not in online:
             seeds = [stream_seed(c["seed"], "generalisation_online", index, r) for r in range(g.online_repeats)]
             adaptation = dataclasses.replace(online_params, n_epoch=g.online_epochs[runs[0]])
-            online[runs] = online_end_points(lambda: _adapter(trained, adaptation), body, seeds,
+            n_pb = trained[0].pb.shape[1]
+            online[runs] = online_end_points(lambda: online_adapter(models, n_pb, adaptation), body, seeds,
                                              adaptation.control_steps, robot, shoes, collect)
         ends, falls = online[runs]
         row["online_pb"][name] = ends.tolist()  # an ensemble's: the members' p one after the other
