@@ -164,14 +164,14 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20, control=N
 def bench_ensemble(params, steps: int = 300) -> dict:
     """E9's ``ours`` design at its control rate (ms): the control step of the ensemble of its
     models (the pipeline's model files) and one online update of every member, with the
-    design's passes per sample, on recorded states of its training data."""
+    design's passes per sample and PB prior, on recorded states of its training data."""
     from pathlib import Path
 
     import torch
 
     from .control import balance_controller_factory
     from .data import Dataset
-    from .model import TrainedModel, online_adapter
+    from .model import TrainedModel, online_adapter, pb_priors
 
     design = params.generalisation.designs["ours"]
     paths = [Path(f"data/models/{run}.pt") for run in design.runs]
@@ -186,7 +186,8 @@ def bench_ensemble(params, steps: int = 300) -> dict:
     controller = balance_controller_factory([t.model for t in trained], [t.pb[0] for t in trained], params.control)()
     control_ms = _step_times_ms(controller, s, steps)
     online = dataclasses.replace(params.online, n_epoch=params.generalisation.online_epochs[design.run])
-    adapter = online_adapter([t.model for t in trained], trained[0].pb.shape[1], online)
+    priors = pb_priors([t.pb for t in trained], params.generalisation.online_pb_prior[design.run])
+    adapter = online_adapter([t.model for t in trained], trained[0].pb.shape[1], online, priors)
     online_ms = []
     for i in range(online.n_thre + 30):
         t = time.perf_counter()

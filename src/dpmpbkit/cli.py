@@ -92,17 +92,17 @@ def _cmd_train(args) -> int:
 
 
 def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb_state_deg=None,
-                       pb_online: bool = False, control=None, seed: int = 0):
+                       pb_online: bool = False, control=None, seed: int = 0, pb_prior: float | None = None):
     """A controller factory by name, as the command line builds it: ``none``, ``pd`` or ``dpmpb``.
 
     ``dpmpb`` needs ``model_path`` (a model file, or a list of them: their ensemble) and
     either ``pb_state_deg`` (the trained p of that (spine, offset)) or ``pb_online`` (p
-    adapted online from 0 in ``body`` first, as in E4; each member's own, on the same samples).
-    Returns (factory, info) where info says what was used.
+    adapted online from 0 in ``body`` first, as in E4; each member's own, on the same samples;
+    with ``pb_prior`` > 0, under a Gaussian prior of that weight on the trained p). Returns (factory, info) where info says what was used.
     """
     from .control import HoldController, PDController, balance_controller_factory
     from .loops import adapt_online
-    from .model import TrainedModel, online_adapter
+    from .model import TrainedModel, online_adapter, pb_priors
 
     if kind == "none":
         return HoldController, {"controller": "none"}
@@ -117,13 +117,18 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
         raise ValueError("a dpmpb controller needs a model file (--model data/models/proposed.pt)")
     if (pb_state_deg is None) == (not pb_online):
         raise ValueError("a dpmpb controller needs exactly one of --pb-state SPINE,OFFSET or --pb-online")
+    if pb_prior is not None and not pb_online:
+        raise ValueError(f"--pb-prior {pb_prior}: a prior on online p needs --pb-online")
+    if pb_prior is not None and pb_prior < 0:
+        raise ValueError(f"--pb-prior {pb_prior}: must be >= 0 (0: the paper's online p)")
     paths = [model_path] if isinstance(model_path, (str, Path)) else list(model_path)
     trained = [TrainedModel.load(path) for path in paths]
     control = p.control if control is None else control
     models = [t.model for t in trained]
     balance_controller_factory(models, [t.pb[0] for t in trained], control)()  # an ensemble's data checked first
     if pb_online:
-        adapter = online_adapter(models, trained[0].pb.shape[1], p.online)
+        priors = pb_priors([t.pb for t in trained], pb_prior or 0.0)
+        adapter = online_adapter(models, trained[0].pb.shape[1], p.online, priors)
         path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, p.robot, p.shoes, p.collect)
         pbs, source = path[-1].reshape(len(trained), -1), f"online in {body.name} ({falls} falls while adapting)"
     else:
@@ -132,6 +137,7 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     one = len(trained) == 1
     info = {"controller": "dpmpb", "model": str(paths[0]) if one else [str(x) for x in paths],
             "pb": [float(x) for x in pbs[0]] if one else [[float(x) for x in pb] for pb in pbs], "pb_source": source,
+            **({"pb_prior": pb_prior or 0.0} if pb_online else {}),
             "c_f": control.c_f, "c_l": control.c_l, "c_u": control.c_u}
     return factory, info
 
@@ -171,7 +177,7 @@ def _push_setup(args):
     _writable(args.out, "--out")
     body = BodyState(args.spine, args.offset, args.elbow, p.collect.shoe)
     factory, info = controller_factory(p, args.controller, body, args.kp, args.kd, args.model, args.pb_state,
-                                       args.pb_online, p.control, seed=p.seed)
+                                       args.pb_online, p.control, seed=p.seed, pb_prior=args.pb_prior)
     return p, body, factory, info
 
 

@@ -75,6 +75,13 @@ def test_bad_controller_arguments_are_clear_errors(tiny):
     assert code == 2 and "not one of the trained states" in err
     code, _, err = run("push", "--controller", "dpmpb", "--model", "missing.pt", "--pb-online", cwd=tiny)
     assert code == 2 and "does not exist" in err
+    code, _, err = run("push", "--controller", "dpmpb", "--model", "m.pt", "--pb-state", "0,5", "--pb-prior", "0.1",
+                       cwd=tiny)
+    assert code == 2 and "--pb-prior 0.1: a prior on online p needs --pb-online" in err
+    code, _, err = run("push", "--controller", "dpmpb", "--model", "m.pt", "--pb-online", "--pb-prior", "-1", cwd=tiny)
+    assert code == 2 and "--pb-prior -1.0: must be >= 0" in err
+    code, _, err = run("push", "--controller", "dpmpb", "--model", "m.pt", "--pb-online", "--pb-prior", "0.1", cwd=tiny)
+    assert code == 2 and "more trained body states than PB dimensions" in err  # m.pt knows 2 states, p is 2-D
     code, _, err = run("push", "--shoe", "Flip-Flop", cwd=tiny)
     assert code == 2 and "Flip-Flop" in err
 

@@ -9,7 +9,8 @@ import dataclasses
 from conftest import PARAMS
 from dpmpbkit.config import ModelParams
 from dpmpbkit.data import Dataset
-from dpmpbkit.model import DPMPB, OnlinePBAdapter, TrainedModel, TrainingDiverged, evaluate, train_dpmpb
+from dpmpbkit.model import (DPMPB, OnlinePBAdapter, PBPrior, TrainedModel, TrainingDiverged, evaluate, online_adapter,
+                            pb_priors, train_dpmpb)
 from dpmpbkit.robot import BodyState
 
 SMALL = ModelParams(n_pb=2, encoder_units=(32, 16), lstm_units=16, lstm_layers=2, decoder_units=(16, 32))
@@ -100,6 +101,42 @@ def test_online_update_leaves_weights_untouched_respects_thresholds_and_lowers_l
     loss_adapted = adapter.buffer_loss()
     adapter.set_pb(np.zeros(2))
     assert loss_adapted < adapter.buffer_loss()
+
+
+def test_the_pb_prior_is_a_gaussian_on_the_trained_pbs(trained):
+    _, _, result = trained
+    prior = PBPrior.from_trained_pb(result.pb, 0.5)
+    loss, grad = prior.loss_and_grad(np.asarray(result.pb, dtype=np.float64).mean(axis=0))
+    assert loss == pytest.approx(0.0, abs=1e-12) and grad == pytest.approx(np.zeros(2), abs=1e-9)
+    p, eps = np.array([0.3, -0.2]), 1e-6
+    _, grad = prior.loss_and_grad(p)
+    numeric = [(prior.loss_and_grad(p + eps * e)[0] - prior.loss_and_grad(p - eps * e)[0]) / (2 * eps) for e in np.eye(2)]
+    assert grad == pytest.approx(numeric, rel=1e-5)
+    assert pb_priors([result.pb], 0.0) is None  # weight 0: the paper's online p
+    with pytest.raises(ValueError, match="more trained body states than PB dimensions"):
+        PBPrior.from_trained_pb(result.pb[:2], 0.5)
+    with pytest.raises(ValueError, match=">= 0"):
+        PBPrior.from_trained_pb(result.pb, -0.1)
+
+
+def test_a_pb_prior_keeps_online_p_of_an_unseen_body_near_the_trained_pbs(trained):
+    """A gain far outside the trained ones: without the prior p runs off; with it, it stays nearer the p_k."""
+    _, _, result = trained
+    s, u = linear_system(2.0, 120, np.random.default_rng(7))
+    params = online_params(n_thre=50, n_max=50, n_batch=50, n_epoch=1, learning_rate=0.05, momentum=0.9)
+    mean = np.asarray(result.pb, dtype=np.float64).mean(axis=0)
+    ends = {}
+    for weight in (0.0, 1.0):  # the toy's p_k lie on a line (one hidden gain): a round prior of unit precision
+        prior = PBPrior(mean, np.eye(2), weight)
+        adapter = online_adapter([result.model], 2, params, [prior])
+        for st, ut in zip(s, u):
+            adapter.observe(st, ut)
+        ends[weight] = np.linalg.norm(adapter.pb - mean)
+    assert ends[1.0] < 0.8 * ends[0.0]
+    with pytest.raises(ValueError, match="1 models but 2 PB priors"):
+        online_adapter([result.model], 2, params, [prior, prior])
+    with pytest.raises(ValueError, match="makes online p diverge"):  # from the collinear p_k themselves
+        online_adapter([result.model], 2, params, pb_priors([result.pb], 0.5))
 
 
 def test_compiled_online_update_equals_the_autograd_one(trained):

@@ -81,6 +81,7 @@ class GeneralisationParams:
     standing_steps: int  # control steps standing at theta_ref = 0 for the model's 1-step z error
     online_repeats: int  # online adaptations per state from different seeds (the spread of p)
     online_epochs: dict[str, int]  # per training run: N^online_epoch of its designs' online adaptation (paper: 1)
+    online_pb_prior: dict[str, float]  # per training run: weight lambda of a Gaussian prior on online p (paper: 0)
     gate_threshold_m: float  # validity gate: hold theta_ref while the median |1-step z_x error|
     gate_window: int  # over the last gate_window steps exceeds gate_threshold_m
     gate_latch: bool  # decide once per trial, from the steps standing before the push (else every step)
@@ -99,6 +100,11 @@ class GeneralisationParams:
             _check(design.run in self.online_epochs, "online_epochs",
                    f"needs a value for run {design.run!r} (of design {name!r})")
         _check(all(n >= 1 for n in self.online_epochs.values()), "online_epochs", "must be >= 1")
+        for name, design in self.designs.items():
+            _check(design.run in self.online_pb_prior, "online_pb_prior",
+                   f"needs a value for run {design.run!r} (of design {name!r})")
+        _check(all(w >= 0 for w in self.online_pb_prior.values()), "online_pb_prior",
+               "must be finite and >= 0 (0: the paper's online p, no prior)")
         _check(self.gate_threshold_m > 0, "gate_threshold_m", "must be > 0")
         _check(self.gate_window >= 1, "gate_window", "must be >= 1")
         _check(self.gate_pulse_rad > 0, "gate_pulse_rad", "must be > 0")

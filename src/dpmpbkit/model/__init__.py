@@ -5,9 +5,9 @@ config, io, robot and data."""
 from .artifact import TrainedModel
 from .dpmpb import DPMPB
 from .engine import RolloutEngine
-from .online import EnsemblePBAdapter, OnlinePBAdapter, online_adapter
+from .online import EnsemblePBAdapter, OnlinePBAdapter, PBPrior, online_adapter, pb_priors
 from .training import TrainingDiverged, TrainResult, evaluate, train_dpmpb
 from .warmup import warm_up
 
-__all__ = ["DPMPB", "RolloutEngine", "warm_up", "OnlinePBAdapter", "EnsemblePBAdapter", "online_adapter", "TrainedModel", "TrainResult",
-           "TrainingDiverged", "evaluate", "train_dpmpb"]
+__all__ = ["DPMPB", "RolloutEngine", "warm_up", "OnlinePBAdapter", "EnsemblePBAdapter", "PBPrior", "online_adapter",
+           "pb_priors", "TrainedModel", "TrainResult", "TrainingDiverged", "evaluate", "train_dpmpb"]

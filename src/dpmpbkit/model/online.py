@@ -8,15 +8,51 @@ new sample then triggers ``n_epoch`` passes over the buffer in batches of ``n_ba
 The buffer is one contiguous trajectory, so the loss is the teacher-forced next-state
 MSE along it (normalised units), with the LSTM started from zero at the buffer's oldest
 sample.
+
+Ours, not the paper's: with a :class:`PBPrior`, online p is a MAP estimate instead (the
+loss gets a Gaussian prior centred on the model's trained PBs), which keeps p from
+running off along directions the buffer does not pin down.
 """
 
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..config import OnlineParams
+
+
+@dataclass(frozen=True)
+class PBPrior:
+    """A Gaussian prior on online p (ours): the loss gets ``weight``/2 (p - mean)^T ``precision``
+    (p - mean), lambda/2 (p - mu)^T Sigma^-1 (p - mu), with mu and Sigma the mean and covariance of
+    the trained PBs p_k (:meth:`from_trained_pb`)."""
+
+    mean: np.ndarray
+    precision: np.ndarray
+    weight: float
+
+    @classmethod
+    def from_trained_pb(cls, pb, weight: float) -> "PBPrior":
+        """The prior of a model's trained PBs ``pb`` (body states x N_p)."""
+        pb = np.asarray(pb, dtype=np.float64)
+        if not weight >= 0 or not np.isfinite(weight):
+            raise ValueError(f"the weight of a PB prior must be finite and >= 0, got {weight}")
+        if pb.ndim != 2 or pb.shape[0] <= pb.shape[1]:
+            raise ValueError(f"a PB prior needs more trained body states than PB dimensions, got pb of shape {pb.shape}")
+        cov = np.cov(pb.T) + 1e-6 * np.eye(pb.shape[1])  # the jitter only guards a degenerate set of p_k
+        return cls(pb.mean(axis=0), np.linalg.inv(cov), float(weight))
+
+    def loss_and_grad(self, p) -> tuple[float, np.ndarray]:
+        d = np.asarray(p, dtype=np.float64) - self.mean
+        return 0.5 * self.weight * float(d @ self.precision @ d), (self.weight * self.precision) @ d
+
+
+def pb_priors(trained_pbs, weight: float) -> list[PBPrior] | None:
+    """One :class:`PBPrior` per model from its trained PBs, or None for ``weight`` 0 (the paper's online p)."""
+    return [PBPrior.from_trained_pb(pb, weight) for pb in trained_pbs] if weight > 0 else None
 
 
 class OnlinePBAdapter:
@@ -25,12 +61,19 @@ class OnlinePBAdapter:
     Models that also offer ``rollout_engine()`` (DPMPB) are run through its compiled
     teacher-forced pass and hand-written dL/dp; others through PyTorch autograd. Both
     apply the same update (PyTorch's SGD with momentum, no dampening). The model's
-    weights are never touched.
+    weights are never touched. With ``prior`` (ours), every batch's loss gets its term.
     """
 
-    def __init__(self, model, p0, params: OnlineParams):
+    def __init__(self, model, p0, params: OnlineParams, prior: PBPrior | None = None):
         self.model = model
         self.params = params
+        self.prior = prior
+        if prior is not None:  # MomentumSGD on the prior's quadratic alone is stable below 2 (1 + momentum)
+            curvature = prior.weight * float(np.max(np.linalg.eigvalsh(prior.precision)))
+            if params.learning_rate * curvature >= 2.0 * (1.0 + params.momentum):
+                raise ValueError(f"the PB prior's curvature {curvature:.3g} (weight x largest eigenvalue of Sigma^-1) "
+                                 f"makes online p diverge at learning rate {params.learning_rate:g}: lower its weight "
+                                 "(nearly collinear trained p_k give a large Sigma^-1)")
         self.s_mean = model.s_mean.detach().double().numpy()
         self.s_std = model.s_std.detach().double().numpy()
         self.u_mean = model.u_mean.detach().double().numpy()
@@ -115,6 +158,9 @@ class OnlinePBAdapter:
         for _ in range(self.params.n_epoch):
             for start in range(0, n_transitions, self.params.n_batch):
                 loss, g = self._loss_and_grad(start, start + self.params.n_batch)
+                if self.prior is not None:
+                    prior_loss, prior_g = self.prior.loss_and_grad(self._p)
+                    loss, g = loss + prior_loss, g + prior_g
                 if not np.all(np.isfinite(g)):
                     raise FloatingPointError(f"online PB update: gradient became {g} at sample {self.n_data}; "
                                              "lower online.learning_rate")
@@ -158,8 +204,11 @@ class EnsemblePBAdapter:
         return all(updated)
 
 
-def online_adapter(models, n_pb: int, params: OnlineParams):
+def online_adapter(models, n_pb: int, params: OnlineParams, priors: list[PBPrior] | None = None):
     """Online p from p = 0: an :class:`OnlinePBAdapter` for one model, an
-    :class:`EnsemblePBAdapter` for several (each member its own p)."""
-    adapters = [OnlinePBAdapter(m, np.zeros(n_pb), params) for m in models]
+    :class:`EnsemblePBAdapter` for several (each member its own p; ``priors[k]`` for ``models[k]``)."""
+    priors = [None] * len(models) if priors is None else list(priors)
+    if len(priors) != len(models):
+        raise ValueError(f"{len(models)} models but {len(priors)} PB priors")
+    adapters = [OnlinePBAdapter(m, np.zeros(n_pb), params, prior) for m, prior in zip(models, priors)]
     return adapters[0] if len(adapters) == 1 else EnsemblePBAdapter(adapters)

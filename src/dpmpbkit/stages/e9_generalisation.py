@@ -3,12 +3,13 @@
 At every (spine, offset) of a grid, the push of ``push.*`` with: None, the tuned PD of E5,
 and for each training design (``generalisation.designs``: the paper's 3 x 3 grid, our
 drawn states; the validity gate on or off, holding theta_ref = 0 or handing over to the
-tuned PD where it holds) DPMPB with p found online in that state (from p = 0, then the push) and
-DPMPB with the trained p of the nearest trained state. Every controller at a state meets
-the same seeded trials; the validity gate's pulse criterion compares with the model's
-response at its trained states (:func:`pulse_reference`). A design with ``members`` uses an
-ensemble of models (ours): each member's p adapted online on the same samples, the
-controller on their mean loss, the gate on their mean prediction. Also per state: the
+tuned PD where it holds) DPMPB with p found online in that state (from p = 0, then the push;
+ours with a Gaussian prior on p, ``online_pb_prior``) and DPMPB with the trained p of the
+nearest trained state. Every controller at a state meets the same seeded trials; the
+validity gate's pulse criterion compares with the model's response at its trained states
+(:func:`pulse_reference`). A design with ``members`` uses an ensemble of models (ours):
+each member's p adapted online on the same samples, the controller on their mean loss,
+the gate on their mean prediction. Also per state: the
 model's 1-step z_x error while standing (its bias says whether the model knows this body)
 and the spread of online p over repeats from different seeds.
 """
@@ -28,7 +29,7 @@ from ..control import (GradientBalanceController, HoldController, PDController, 
                        balance_controller_factory)
 from ..io import read_json, write_json
 from ..loops import online_end_points, push_test
-from ..model import TrainedModel, online_adapter
+from ..model import TrainedModel, online_adapter, pb_priors
 from ..robot import STATE_LAYOUT, TENSION, BodyState, Humanoid, nearest_state_index
 from ..seeding import stream_seed
 
@@ -136,8 +137,8 @@ def _state_job(job: tuple[int, float, float]) -> dict:
         if runs not in online:
             seeds = [stream_seed(c["seed"], "generalisation_online", index, r) for r in range(g.online_repeats)]
             adaptation = dataclasses.replace(online_params, n_epoch=g.online_epochs[runs[0]])
-            n_pb = trained[0].pb.shape[1]
-            online[runs] = online_end_points(lambda: online_adapter(models, n_pb, adaptation), body, seeds,
+            n_pb, priors = trained[0].pb.shape[1], pb_priors([t.pb for t in trained], g.online_pb_prior[runs[0]])
+            online[runs] = online_end_points(lambda: online_adapter(models, n_pb, adaptation, priors), body, seeds,
                                              adaptation.control_steps, robot, shoes, collect)
         ends, falls = online[runs]
         row["online_pb"][name] = ends.tolist()  # an ensemble's: the members' p one after the other
