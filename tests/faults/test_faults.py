@@ -63,6 +63,14 @@ def test_bad_push_options_are_one_line_errors_and_write_nothing(work, flags, say
     assert set(os.listdir(work)) == before  # no output file, no MUJOCO_LOG.TXT
 
 
+def test_a_reader_that_goes_away_ends_the_command_without_a_traceback(work):
+    proc = subprocess.Popen([sys.executable, "-m", "dpmpbkit", "check-params"], cwd=work, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    proc.stdout.close()  # as `python -m dpmpbkit push ... | head -1` does once head has its line
+    err = proc.stderr.read()
+    assert proc.wait(timeout=120) == 141 and "Traceback" not in err, err
+
+
 def test_a_yaml_syntax_error_names_file_line_and_column(work):
     (work / "broken.yaml").write_text("seed: 0\nrobot:\n  timestep_s: [0.002\n")
     code, _, err = run("check-params", "--params", "broken.yaml", cwd=work)
