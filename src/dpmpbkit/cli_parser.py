@@ -148,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = command("push", "a push test at any body state with any controller; prints the metrics (E_z, E_f, falls) as "
                 "JSON", "python -m dpmpbkit push --spine 2.5 --offset -1 --controller dpmpb "
                 "--model data/models/ours.pt data/models/ours_member1.pt data/models/ours_member2.pt --pb-online "
-                "--online-epochs 10 --trials 3")
+                "--online-epochs 10 --pb-prior 0.02 --trials 3")
     push_options(p, True, "save the raw trajectories (.npz)")
 
     p = command("render", "film one push trial (the first trial of push with the same options) as an animated GIF: "
