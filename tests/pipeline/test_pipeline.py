@@ -24,11 +24,13 @@ SMALL = {
     "control": {"n_step": 3, "n_epoch": 1, "n_batch": 2},
     "push": {"trials": 1, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0], "pd_tuning_kd": [0.0],
              "pd_tuning_trials": 1},
-    "drawn_states": {"n_states": 2},
+    "drawn_states": {"n_states": 3},  # more body states than PB dimensions: the prior on online p (ours)
     "train_runs": {run: {"data": "drawn", "method": "proposed", "learn_pb": True, "open_loop_steps": 2}
                    for run in ("ours", "ours_member1", "ours_member2")},  # an ensemble member is the same training
     "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 2.5], "trials": 1, "standing_steps": 4,
-                       "online_repeats": 2, "workers": 2},
+                       "online_repeats": 2, "workers": 2,
+                       # two epochs leave the p_k close together (a large Sigma^-1): a weaker prior, still on
+                       "online_pb_prior": {"proposed": 0.0, "ours": 1e-4}},
     "render": {"width_px": 96, "height_px": 72, "fps": 5.0},
     "control_rate": {"train_epochs": [1, 1, 1, 1], "trials": 1, "long_horizon_steps": [3, 4, 4, 4],
                      "online_repeats": 1, "online_buffer_steps": [3, 9, 5, 4]},
