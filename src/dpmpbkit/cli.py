@@ -98,7 +98,8 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     ``dpmpb`` needs ``model_path`` (a model file, or a list of them: their ensemble) and
     either ``pb_state_deg`` (the trained p of that (spine, offset)) or ``pb_online`` (p
     adapted online from 0 in ``body`` first, as in E4; each member's own, on the same samples;
-    with ``pb_prior`` > 0, under a Gaussian prior of that weight on the trained p). Returns (factory, info) where info says what was used.
+    with ``pb_prior`` > 0, under a Gaussian prior of that weight on the trained p).
+    Returns (factory, info) where info says what was used.
     """
     from .control import HoldController, PDController, balance_controller_factory
     from .loops import adapt_online
