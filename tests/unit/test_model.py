@@ -113,6 +113,8 @@ def test_the_pb_prior_is_a_gaussian_on_the_trained_pbs(trained):
     numeric = [(prior.loss_and_grad(p + eps * e)[0] - prior.loss_and_grad(p - eps * e)[0]) / (2 * eps) for e in np.eye(2)]
     assert grad == pytest.approx(numeric, rel=1e-5)
     assert pb_priors([result.pb], 0.0) is None  # weight 0: the paper's online p
+    with pytest.raises(ValueError, match=">= 0"):
+        pb_priors([result.pb], -0.1)  # not silently no prior
     with pytest.raises(ValueError, match="more trained body states than PB dimensions"):
         PBPrior.from_trained_pb(result.pb[:2], 0.5)
     with pytest.raises(ValueError, match=">= 0"):

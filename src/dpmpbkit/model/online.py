@@ -52,7 +52,7 @@ class PBPrior:
 
 def pb_priors(trained_pbs, weight: float) -> list[PBPrior] | None:
     """One :class:`PBPrior` per model from its trained PBs, or None for ``weight`` 0 (the paper's online p)."""
-    return [PBPrior.from_trained_pb(pb, weight) for pb in trained_pbs] if weight > 0 else None
+    return None if weight == 0 else [PBPrior.from_trained_pb(pb, weight) for pb in trained_pbs]
 
 
 class OnlinePBAdapter:
