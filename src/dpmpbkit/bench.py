@@ -171,7 +171,7 @@ def bench_ensemble(params, steps: int = 300) -> dict:
 
     from .control import balance_controller_factory
     from .data import Dataset
-    from .model import TrainedModel, online_adapter, pb_priors
+    from .model import TrainedModel, trained_online_adapter
 
     design = params.generalisation.designs["ours"]
     paths = [Path(f"data/models/{run}.pt") for run in design.runs]
@@ -186,8 +186,7 @@ def bench_ensemble(params, steps: int = 300) -> dict:
     controller = balance_controller_factory([t.model for t in trained], [t.pb[0] for t in trained], params.control)()
     control_ms = _step_times_ms(controller, s, steps)
     online = dataclasses.replace(params.online, n_epoch=params.generalisation.online_epochs[design.run])
-    priors = pb_priors([t.pb for t in trained], params.generalisation.online_pb_prior[design.run])
-    adapter = online_adapter([t.model for t in trained], trained[0].pb.shape[1], online, priors)
+    adapter = trained_online_adapter(trained, online, params.generalisation.online_pb_prior[design.run])
     online_ms = []
     for i in range(online.n_thre + 30):
         t = time.perf_counter()

@@ -103,7 +103,7 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     """
     from .control import HoldController, PDController, balance_controller_factory
     from .loops import adapt_online
-    from .model import TrainedModel, online_adapter, pb_priors
+    from .model import TrainedModel, trained_online_adapter
 
     if kind == "none":
         return HoldController, {"controller": "none"}
@@ -128,8 +128,7 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     models = [t.model for t in trained]
     balance_controller_factory(models, [t.pb[0] for t in trained], control)()  # an ensemble's data checked first
     if pb_online:
-        priors = pb_priors([t.pb for t in trained], pb_prior or 0.0)
-        adapter = online_adapter(models, trained[0].pb.shape[1], p.online, priors)
+        adapter = trained_online_adapter(trained, p.online, pb_prior or 0.0)
         path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, p.robot, p.shoes, p.collect)
         pbs, source = path[-1].reshape(len(trained), -1), f"online in {body.name} ({falls} falls while adapting)"
     else:

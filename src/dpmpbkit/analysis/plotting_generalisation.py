@@ -24,7 +24,7 @@ def _label(run: str, result) -> str:
     if run in CONTROLLER_LABELS:
         return CONTROLLER_LABELS[run]
     design, _, kind = run.rpartition("_")
-    return f"{design} design{_models(result, design)}: {CONTROLLER_LABELS.get(kind, kind)}"
+    return f"{design} design{_models(result, design)}:\n{CONTROLLER_LABELS.get(kind, kind)}"  # 2 lines: fits a panel
 
 
 def plot_generalisation(result):

@@ -5,9 +5,11 @@ config, io, robot and data."""
 from .artifact import TrainedModel
 from .dpmpb import DPMPB
 from .engine import RolloutEngine
-from .online import EnsemblePBAdapter, OnlinePBAdapter, PBPrior, online_adapter, pb_priors
+from .online import (EnsemblePBAdapter, OnlinePBAdapter, PBPrior, online_adapter, pb_priors,
+                     trained_online_adapter)
 from .training import TrainingDiverged, TrainResult, evaluate, train_dpmpb
 from .warmup import warm_up
 
 __all__ = ["DPMPB", "RolloutEngine", "warm_up", "OnlinePBAdapter", "EnsemblePBAdapter", "PBPrior", "online_adapter",
-           "pb_priors", "TrainedModel", "TrainResult", "TrainingDiverged", "evaluate", "train_dpmpb"]
+           "pb_priors", "trained_online_adapter", "TrainedModel", "TrainResult", "TrainingDiverged", "evaluate",
+           "train_dpmpb"]

@@ -212,3 +212,11 @@ def online_adapter(models, n_pb: int, params: OnlineParams, priors: list[PBPrior
         raise ValueError(f"{len(models)} models but {len(priors)} PB priors")
     adapters = [OnlinePBAdapter(m, np.zeros(n_pb), params, prior) for m, prior in zip(models, priors)]
     return adapters[0] if len(adapters) == 1 else EnsemblePBAdapter(adapters)
+
+
+def trained_online_adapter(trained, params: OnlineParams, prior_weight: float):
+    """:func:`online_adapter` for trained models (:class:`~dpmpbkit.model.TrainedModel`: one, or an
+    ensemble's members): online p from 0, each member with a prior of ``prior_weight`` on its own
+    trained PBs (:func:`pb_priors`; 0: the paper's online p)."""
+    priors = pb_priors([t.pb for t in trained], prior_weight)
+    return online_adapter([t.model for t in trained], trained[0].pb.shape[1], params, priors)

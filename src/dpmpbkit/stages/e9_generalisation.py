@@ -29,7 +29,7 @@ from ..control import (GradientBalanceController, HoldController, PDController, 
                        balance_controller_factory)
 from ..io import read_json, write_json
 from ..loops import online_end_points, push_test
-from ..model import TrainedModel, online_adapter, pb_priors
+from ..model import TrainedModel, trained_online_adapter
 from ..robot import STATE_LAYOUT, TENSION, BodyState, Humanoid, nearest_state_index
 from ..seeding import stream_seed
 
@@ -137,9 +137,9 @@ def _state_job(job: tuple[int, float, float]) -> dict:
         if runs not in online:
             seeds = [stream_seed(c["seed"], "generalisation_online", index, r) for r in range(g.online_repeats)]
             adaptation = dataclasses.replace(online_params, n_epoch=g.online_epochs[runs[0]])
-            n_pb, priors = trained[0].pb.shape[1], pb_priors([t.pb for t in trained], g.online_pb_prior[runs[0]])
-            online[runs] = online_end_points(lambda: online_adapter(models, n_pb, adaptation, priors), body, seeds,
-                                             adaptation.control_steps, robot, shoes, collect)
+            weight = g.online_pb_prior[runs[0]]
+            online[runs] = online_end_points(lambda: trained_online_adapter(trained, adaptation, weight), body,
+                                             seeds, adaptation.control_steps, robot, shoes, collect)
         ends, falls = online[runs]
         row["online_pb"][name] = ends.tolist()  # an ensemble's: the members' p one after the other
         row["online_falls"][name] = int(falls)
