@@ -157,6 +157,8 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
   online_pb_prior: {proposed: 0.0, ours: 0.02}   # per training run: weight lambda of a Gaussian prior on online p
                                       #   (ours: lambda/2 (p - mu)' Sigma^-1 (p - mu), mu and Sigma the mean and
                                       #   covariance of the model's trained p_k; a MAP estimate; 0: the paper's)
+  control_epochs: {proposed: 3, ours: 10}   # per training run: N^control_epoch of its designs' balance controller
+                                      #   (the paper's 3 for its model; ours 10, which the compiled controller affords: README)
   gate_threshold_m: 0.015             # validity gate (ours): hold theta_ref = 0 while the median |1-step
   gate_window: 10                     #   z_x prediction error| of the last gate_window steps exceeds this
   gate_latch: true                    # decide once per trial, from the steps standing before the push (false: every step)

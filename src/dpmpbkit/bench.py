@@ -183,7 +183,8 @@ def bench_ensemble(params, steps: int = 300) -> dict:
     trained = [TrainedModel.load(p) for p in paths]
     data = Dataset.load(data_path)
     s = data.s[len(data.s) // 3:]
-    controller = balance_controller_factory([t.model for t in trained], [t.pb[0] for t in trained], params.control)()
+    control = dataclasses.replace(params.control, n_epoch=params.generalisation.control_epochs[design.run])
+    controller = balance_controller_factory([t.model for t in trained], [t.pb[0] for t in trained], control)()
     control_ms = _step_times_ms(controller, s, steps)
     online = dataclasses.replace(params.online, n_epoch=params.generalisation.online_epochs[design.run])
     adapter = trained_online_adapter(trained, online, params.generalisation.online_pb_prior[design.run])
@@ -192,7 +193,8 @@ def bench_ensemble(params, steps: int = 300) -> dict:
         t = time.perf_counter()
         if adapter.observe(s[i % len(s)], data.u[i % len(s), 0]):
             online_ms.append((time.perf_counter() - t) * 1e3)
-    return {"members": len(trained), "online_epochs": online.n_epoch, "period_ms": params.robot.control_period_s * 1e3,
+    return {"members": len(trained), "online_epochs": online.n_epoch, "control_epochs": control.n_epoch,
+            "period_ms": params.robot.control_period_s * 1e3,
             "control_ms_median": float(np.median(control_ms)), "control_ms_p90": float(np.percentile(control_ms, 90)),
             "online_update_ms_median": float(np.median(online_ms))}
 
@@ -316,7 +318,8 @@ def main(parts: list[str] | None = None) -> int:
                                               **({"rates": old["rates"]} if "rates" in old else {})})
         elif part == "ensemble":
             r = bench_ensemble(params)
-            print(f"E9's ours design, one thread: {r['members']} models, {r['online_epochs']} online passes per sample")
+            print(f"E9's ours design, one thread: {r['members']} models, {r['control_epochs']} control rounds per step, "
+                  f"{r['online_epochs']} online passes per sample")
             print(f"  ensemble control step   {r['control_ms_median']:8.2f} ms median, "
                   f"{r['control_ms_p90']:.2f} ms p90")
             print(f"  online update, members  {r['online_update_ms_median']:8.2f} ms median "

@@ -19,7 +19,8 @@ from .config import ConfigError, load_params
 # flag -> the params.yaml key whose value (and rule) it takes
 FLAG_KEYS = {"force": "push.force_n", "duration": "push.duration_s", "link": "push.link", "trials": "push.trials",
              "steps": "push.steps", "c_f": "control.c_f", "c_l": "control.c_l", "c_u": "control.c_u", "seed": "seed",
-             "shoe": "collect.shoe", "online_epochs": "online.n_epoch"}
+             "shoe": "collect.shoe", "online_epochs": "online.n_epoch",
+             "control_epochs": "control.n_epoch"}
 
 
 class Terminated(BaseException):

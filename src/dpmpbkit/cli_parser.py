@@ -134,6 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--pb-prior", type=finite, metavar="LAMBDA", help=(
             "dpmpb --pb-online: weight of a Gaussian prior on online p centred on the model's trained p (ours; "
             "E9's ours design: generalisation.online_pb_prior; default: 0, the paper's online p)"))
+        p.add_argument("--control-epochs", type=int, help=of(
+            "dpmpb: gradient rounds per control step, N^control_epoch (E9's ours design: "
+            "generalisation.control_epochs)", ("control.n_epoch", val(lambda q: q.control.n_epoch))))
         p.add_argument("--c-f", type=float, help=of("dpmpb: loss weight C_f", ("control.c_f", val(lambda q: q.control.c_f))))
         p.add_argument("--c-l", type=float, help=of("dpmpb: loss weight C_l", ("control.c_l", val(lambda q: q.control.c_l))))
         p.add_argument("--c-u", type=float, help=of("dpmpb: loss weight C_u", ("control.c_u", val(lambda q: q.control.c_u))))

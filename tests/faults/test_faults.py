@@ -44,6 +44,7 @@ def work(tmp_path_factory, params_dict):
     (["--duration", "0"], "--duration 0.0: must be > 0"),
     (["--c-u", "-1"], "--c-u -1.0: must be >= 0"),
     (["--online-epochs", "0"], "--online-epochs 0: must be >= 1 (the rule of online.n_epoch)"),
+    (["--control-epochs", "0"], "--control-epochs 0: must be >= 1 (the rule of control.n_epoch)"),
     (["--kp", "nan", "--kd", "0", "--controller", "pd"], "--kp: must be a finite number"),
     (["--pb-state", "0,nan", "--controller", "dpmpb", "--model", "m.pt"], "two finite numbers"),
     (["--spine", "50"], "spine pitch 50 deg (must be in"),

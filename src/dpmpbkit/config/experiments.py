@@ -82,6 +82,7 @@ class GeneralisationParams:
     online_repeats: int  # online adaptations per state from different seeds (the spread of p)
     online_epochs: dict[str, int]  # per training run: N^online_epoch of its designs' online adaptation (paper: 1)
     online_pb_prior: dict[str, float]  # per training run: weight lambda of a Gaussian prior on online p (paper: 0)
+    control_epochs: dict[str, int]  # per training run: N^control_epoch of its designs' balance controller (paper: 3)
     gate_threshold_m: float  # validity gate: hold theta_ref while the median |1-step z_x error|
     gate_window: int  # over the last gate_window steps exceeds gate_threshold_m
     gate_latch: bool  # decide once per trial, from the steps standing before the push (else every step)
@@ -105,6 +106,10 @@ class GeneralisationParams:
                    f"needs a value for run {design.run!r} (of design {name!r})")
         _check(all(w >= 0 for w in self.online_pb_prior.values()), "online_pb_prior",
                "must be finite and >= 0 (0: the paper's online p, no prior)")
+        for name, design in self.designs.items():
+            _check(design.run in self.control_epochs, "control_epochs",
+                   f"needs a value for run {design.run!r} (of design {name!r})")
+        _check(all(n >= 1 for n in self.control_epochs.values()), "control_epochs", "must be >= 1")
         _check(self.gate_threshold_m > 0, "gate_threshold_m", "must be > 0")
         _check(self.gate_window >= 1, "gate_window", "must be >= 1")
         _check(self.gate_pulse_rad > 0, "gate_pulse_rad", "must be > 0")

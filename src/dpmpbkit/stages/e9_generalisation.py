@@ -147,9 +147,10 @@ def _state_job(job: tuple[int, float, float]) -> dict:
         grid = trained[0].grid
         near = nearest_state_index(grid, (spine, offset))
         row["trained"][name] = bool(np.allclose(grid[near], (spine, offset)))
+        design_control = dataclasses.replace(control, n_epoch=g.control_epochs[runs[0]])
         for kind, pbs in (("online", ends[0].reshape(len(trained), -1)), ("nearest", [t.pb[near] for t in trained])):
             gates: list = []
-            m = pushed(_controller(models, pbs, control, pulse, g, collect, gates, baselines[fallback]))
+            m = pushed(_controller(models, pbs, design_control, pulse, g, collect, gates, baselines[fallback]))
             if pulse is not None:
                 m["gate_held_steps"] = int(sum(x.held_steps for x in gates))
                 m["gate_clipped_steps"] = int(sum(x.clipped_steps for x in gates))
