@@ -4,7 +4,7 @@
 SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
-# make repro JOBS=1: one dvc process (a plain dvc repro); 2: E10's rate models beside the rest
+# make repro JOBS=1: one dvc process (a plain dvc repro); 2: two stages at a time (tools/repro.py)
 JOBS ?= 2
 STAMP := $(VENV)/.dpmpbkit-installed
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
@@ -23,7 +23,7 @@ $(STAMP): environment.txt pyproject.toml
 setup: $(STAMP)
 
 repro: setup
-	tools/repro.sh $(JOBS)
+	$(PY) tools/repro.py --jobs $(JOBS)
 	@echo
 	@echo "Figures:            figures/"
 	@ls figures/*.png figures/*.gif
@@ -43,7 +43,7 @@ plots: setup
 	tools/offline_plots.sh
 
 test: setup
-	pytest
+	pytest -n $(JOBS) --dist loadfile  # each test file on one worker (pytest-xdist)
 
 bench: setup
 	$(PY) -m dpmpbkit.bench sim control kernels

@@ -47,8 +47,8 @@ def small_params(params_dict: dict) -> dict:
 
 @pytest.fixture(scope="module")
 def pipeline(params_dict, tmp_path_factory):
-    """A copy of the project with small params, reproduced as `make repro` does (tools/repro.sh: the
-    rate models in a second dvc process beside the rest, then `dvc repro`)."""
+    """A copy of the project with small params, reproduced as `make repro` does (tools/repro.py: each
+    stage its own dvc process, two at a time, then `dvc repro`)."""
     work = tmp_path_factory.mktemp("pipeline")
     for name in ("dvc.yaml", "notebooks", "src", "tools"):
         src = ROOT / name
@@ -64,9 +64,13 @@ def pipeline(params_dict, tmp_path_factory):
     subprocess.run(dvc + ["init", "-f", "-q"], cwd=work, check=True)
     shutil.copy(ROOT / ".dvc/config", work / ".dvc/config")  # analytics off, as committed
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
-    run = subprocess.run(["bash", "tools/repro.sh", "2"], cwd=work, capture_output=True, text=True, env=env)
+    run = subprocess.run([sys.executable, "tools/repro.py", "--jobs", "2"], cwd=work, capture_output=True, text=True,
+                         env=env)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
-    assert "two lanes" in run.stdout
+    stages = subprocess.run(dvc + ["stage", "list", "--name-only"], cwd=work, capture_output=True, text=True,
+                            check=True).stdout.split()
+    assert f"dvc repro of {len(stages)} of {len(stages)} stages on 2 cores" in run.stdout
+    assert all(f"done   {stage} (" in run.stdout for stage in stages)
     return work
 
 

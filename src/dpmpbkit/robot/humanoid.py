@@ -18,7 +18,9 @@ the model's own tendon-length-vs-angle map, evaluated at ``theta_ref + theta_off
 
 from __future__ import annotations
 
+import copy
 import math
+from collections import OrderedDict
 
 import mujoco
 import numpy as np
@@ -36,6 +38,11 @@ DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWAR
                        mujoco.mjtWarning.mjWARN_CNSTRFULL)
 MAX_SPEED = 100.0  # m/s or rad/s: no body of a standing, pushed or falling robot moves this fast
 MUJOCO_WARNINGS: list[str] = []  # MuJoCo's own warning texts, newest last (kept out of the user's folder)
+# Per process, so that a robot built or reset again costs a copy instead of a compile or a
+# settle; copies continue bit for bit as a new compile or settle would (the same numbers):
+_COMPILED: dict[str, tuple] = {}  # MJCF -> (model before the shoe, its tendon-length map)
+_SETTLED: OrderedDict = OrderedDict()  # (MJCF, shoe, body state, settle steps) -> MjData after the settle
+SETTLED_KEPT = 64  # body states whose settled robot is kept (least recently used dropped)
 
 
 def _keep_warning(text: str) -> None:
@@ -45,6 +52,20 @@ def _keep_warning(text: str) -> None:
 
 # Without a handler MuJoCo writes MUJOCO_LOG.TXT into the current folder.
 mujoco.set_mju_user_warning(_keep_warning)
+
+
+def _tendon_length_map(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """The model's own muscle-length-vs-ankle-pitch map (roll 0), tabulated."""
+    angles = np.linspace(-1.2, 1.2, 2401)
+    scratch = mujoco.MjData(model)
+    tendons = [model.tendon(n).id for n in mjcf.MUSCLE_NAMES]
+    pitch = [model.jnt_qposadr[model.joint(f"ankle_pitch_{side}").id] for side in ("l", "r")]
+    lengths = np.empty((angles.size, N_MUSCLES))
+    for i, a in enumerate(angles):
+        scratch.qpos[pitch] = a
+        mujoco.mj_fwdPosition(model, scratch)
+        lengths[i] = scratch.ten_length[tendons]
+    return angles, lengths
 
 
 class RobotFellError(RuntimeError):
@@ -76,7 +97,11 @@ class Humanoid:
             servo_stiffness_nm_per_rad=robot.servo_stiffness_nm_per_rad,
             servo_damping_nms_per_rad=robot.servo_damping_nms_per_rad,
         )
-        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        if self.xml not in _COMPILED:
+            model = mujoco.MjModel.from_xml_string(self.xml)
+            _COMPILED[self.xml] = (model, _tendon_length_map(model))
+        template, (self._length_map_angles, self._length_map) = _COMPILED[self.xml]
+        self.model = copy.copy(template)  # a copy of its own: the shoe is written into it
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._chest_id = m.body("chest").id
@@ -96,7 +121,6 @@ class Humanoid:
                       "elbow_pitch_l", "elbow_pitch_r")
         }
         self._apply_shoe(self.shoe)
-        self._length_map_angles, self._length_map = self._tendon_length_map()
         self.physics_steps_per_control = robot.physics_steps_per_control
         self.rng = np.random.default_rng(seed)
         self.theta_ref = 0.0
@@ -137,18 +161,6 @@ class Humanoid:
             # Without priority the friction of two geoms mixes by maximum; the sole decides.
             self.model.geom_priority[g] = 1
 
-    def _tendon_length_map(self) -> tuple[np.ndarray, np.ndarray]:
-        """The model's own muscle-length-vs-ankle-pitch map (roll 0), tabulated."""
-        angles = np.linspace(-1.2, 1.2, 2401)
-        scratch = mujoco.MjData(self.model)
-        lengths = np.empty((angles.size, N_MUSCLES))
-        for i, a in enumerate(angles):
-            scratch.qpos[self._qadr["ankle_pitch_l"]] = a
-            scratch.qpos[self._qadr["ankle_pitch_r"]] = a
-            mujoco.mj_fwdPosition(self.model, scratch)
-            lengths[i] = scratch.ten_length[self._muscle_tendon]
-        return angles, lengths
-
     def target_muscle_lengths(self, theta_ref: float) -> np.ndarray:
         """Low-level muscle controller: theta_ref (rad) -> 12 target muscle lengths (m)."""
         angle = theta_ref + math.radians(self.body_state.ankle_offset_deg)
@@ -188,17 +200,25 @@ class Humanoid:
 
     def reset(self) -> np.ndarray:
         """Stand the robot up in its body state, let it settle with theta_ref = 0, return s."""
-        self._standing_pose()
         self.diverged = False
         self.theta_ref = 0.0
         self._push_remaining = 0
         self._push_delay = 0
-        self.data.xfrc_applied[:] = 0.0
-        self._set_controls(0.0)
         n_settle = int(round(self.params.settle_s / self.params.timestep_s))
-        if n_settle:
-            mujoco.mj_step(self.model, self.data, nstep=n_settle)
-            self._check_health()
+        key = (self.xml, self.shoe, self.body_state, n_settle)
+        if key in _SETTLED:
+            mujoco.mj_copyData(self.data, self.model, _SETTLED[key])
+            _SETTLED.move_to_end(key)
+        else:
+            self._standing_pose()
+            self.data.xfrc_applied[:] = 0.0
+            self._set_controls(0.0)
+            if n_settle:
+                mujoco.mj_step(self.model, self.data, nstep=n_settle)
+            _SETTLED[key] = copy.copy(self.data)
+            while len(_SETTLED) > SETTLED_KEPT:
+                _SETTLED.popitem(last=False)
+        self._check_health()
         if self.fallen:
             raise RobotFellError(f"the robot falls while standing still in body state {self.body_state.name}")
         self.time_steps = 0

@@ -132,6 +132,7 @@ def _state_job(job: tuple[int, float, float]) -> dict:
                                                                "pd_tuned": pushed(baselines["pd_tuned"])},
            "standing_z_error": {}, "online_pb": {}, "online_spread": {}, "online_falls": {}, "trained": {}}
     online: dict[tuple, tuple] = {}  # per model(s) (end points, falls): the designs sharing them share online p
+    standing: dict[tuple, dict] = {}  # per (model(s), kind of p): and their standing error
     for name, (trained, pulse, fallback) in c["designs"].items():
         runs, models = tuple(t.run for t in trained), [t.model for t in trained]
         if runs not in online:
@@ -156,8 +157,9 @@ def _state_job(job: tuple[int, float, float]) -> dict:
                 m["gate_clipped_steps"] = int(sum(x.clipped_steps for x in gates))
                 m["gate_pulse_correlation"] = float(np.mean([c for x in gates for c in x.pulse_correlations]))
             row["runs"][f"{name}_{kind}"] = m
-            row["standing_z_error"][f"{name}_{kind}"] = standing_z_error(
-                models, pbs, robot, shoes, body, g.standing_steps, trial_seed)
+            if (runs, kind) not in standing:
+                standing[runs, kind] = standing_z_error(models, pbs, robot, shoes, body, g.standing_steps, trial_seed)
+            row["standing_z_error"][f"{name}_{kind}"] = standing[runs, kind]
     none = row["runs"]["none"]
     for m in row["runs"].values():
         m["ratio_to_none"] = m["E_z"] / none["E_z"]

@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""`dvc repro` of the whole study on every core: tools/repro.py [--jobs N].
+
+DVC runs one stage at a time. Here each stage is its own `dvc repro --single-item` as soon
+as the stages it depends on are done, at most N at a time (a stage running K worker
+processes, E9's `generalisation.workers`, counts as K), the stage with the longest chain of
+work after it first. DVC releases its repo lock while a stage's command runs (what its own
+parallel stage execution relies on); --wait-for-lock makes each process wait while another
+writes dvc.lock. Stages share no output, so the results are those of a plain `dvc repro`.
+A last plain `dvc repro` checks that nothing is out of date.
+
+Each stage's output goes to .dvc/tmp/repro/<stage>.log (shown when it fails); the wall
+time of each stage is kept in .dvc/tmp/repro/seconds.json and orders the next run (the
+seconds below when none is kept). --jobs 1 is a plain `dvc repro`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+LOGS = Path(".dvc/tmp/repro")
+# Wall seconds of a stage on a 2-core machine of this project's class: they only order the
+# stages (longest chain first), never change a result. Stages not named here: DEFAULT_S.
+ESTIMATE_S = {"rate_model@100hz": 300, "rate_model@50hz": 260, "rate_model@15hz": 130, "train@ours": 110,
+              "train@ours_member1": 110, "train@ours_member2": 110, "train@shoes": 80, "generalisation": 420,
+              "control_rate": 150, "push": 60}
+DEFAULT_S = 40
+
+
+def dvc(*args: str) -> str:
+    return subprocess.run(["dvc", *args], check=True, capture_output=True, text=True).stdout
+
+
+def stage_graph() -> tuple[list[str], dict[str, set[str]]]:
+    """Every stage, and the stages each one depends on (from `dvc dag --dot`)."""
+    dot = dvc("dag", "--dot")
+    edges = re.findall(r'"([^"]+)" -> "([^"]+)"', dot)
+    nodes = set(re.findall(r'^"([^"]+)";$', dot, re.M)) | {n for e in edges for n in e}
+    needs = {n: set() for n in nodes}
+    for a, b in edges:
+        needs[b].add(a)
+    return sorted(nodes), needs
+
+
+def changed_stages(nodes: list[str], needs: dict[str, set[str]]) -> set[str]:
+    """The stages `dvc status` reports, and every stage downstream of one."""
+    status = json.loads(dvc("status", "--json") or "{}")
+    todo = {n for n in nodes if n in status}
+    grown = True
+    while grown:
+        new = {n for n in nodes if n not in todo and needs[n] & todo}
+        todo |= new
+        grown = bool(new)
+    return todo
+
+
+def cores_of(stage: str) -> int:
+    """E9 runs ``generalisation.workers`` processes; every other stage one."""
+    if stage != "generalisation":
+        return 1
+    import yaml
+
+    return int(yaml.safe_load(Path("params.yaml").read_text())["generalisation"]["workers"])
+
+
+def schedule(waiting: list[str], needs: dict[str, set[str]], done: set[str], jobs: int,
+             seconds: dict[str, float], t0: float) -> list[str]:
+    """Run the stages of ``waiting`` (in priority order): start the first ready one whenever
+    fewer than ``jobs`` cores are busy. After a failure nothing new starts and the running
+    ones are let finish. Returns the failed stages; ``seconds`` gets each stage's wall time."""
+    running: dict[str, tuple[subprocess.Popen, float, int]] = {}
+    failed: list[str] = []
+
+    def stamp() -> str:
+        return f"[{(time.monotonic() - t0) / 60:5.1f} min]"
+
+    try:
+        while (waiting and not failed) or running:
+            busy = sum(cores for _, _, cores in running.values())
+            ready = [n for n in waiting if needs[n] <= done]
+            if ready and busy < jobs and not failed:
+                stage = ready[0]
+                waiting.remove(stage)
+                with open(LOGS / f"{stage}.log", "w") as log:
+                    proc = subprocess.Popen(["dvc", "--wait-for-lock", "repro", "--single-item", stage],
+                                            stdout=log, stderr=subprocess.STDOUT)
+                running[stage] = (proc, time.monotonic(), cores_of(stage))
+                print(f"{stamp()} start  {stage}", flush=True)
+                continue
+            time.sleep(0.5)
+            for stage, (proc, start, _) in list(running.items()):
+                if proc.poll() is None:
+                    continue
+                del running[stage]
+                took = time.monotonic() - start
+                if proc.returncode == 0:
+                    done.add(stage)
+                    if "didn't change, skipping" in (LOGS / f"{stage}.log").read_text():
+                        print(f"{stamp()} up to date {stage}", flush=True)
+                        continue
+                    seconds[stage] = round(took, 1)
+                    print(f"{stamp()} done   {stage} ({took:.0f} s)", flush=True)
+                else:
+                    failed.append(stage)
+                    print(f"{stamp()} FAILED {stage} (exit {proc.returncode}); the end of its log:", flush=True)
+                    print((LOGS / f"{stage}.log").read_text()[-6000:], flush=True)
+    except KeyboardInterrupt:
+        for proc, _, _ in running.values():
+            proc.terminate()
+        raise
+    return failed
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--jobs", type=int, default=2, help="cores to use (1: a plain dvc repro)")
+    jobs = parser.parse_args().jobs
+    if jobs < 1:
+        print(f"repro.py: --jobs must be >= 1, got {jobs}", file=sys.stderr)
+        return 2
+    if jobs == 1:
+        return subprocess.run(["dvc", "repro"]).returncode
+
+    nodes, needs = stage_graph()
+    todo = changed_stages(nodes, needs)
+    LOGS.mkdir(parents=True, exist_ok=True)
+    kept = LOGS / "seconds.json"
+    seconds = {**ESTIMATE_S, **(json.loads(kept.read_text()) if kept.exists() else {})}
+    after: dict[str, float] = {}  # the longest chain of work from a stage's start to the end
+
+    def chain(n: str) -> float:
+        if n not in after:
+            later = [chain(m) for m in nodes if n in needs[m]]
+            after[n] = seconds.get(n, DEFAULT_S) + max(later, default=0.0)
+        return after[n]
+
+    waiting = sorted(todo, key=lambda n: (-chain(n), n))
+    t0 = time.monotonic()
+    print(f"dvc repro of {len(todo)} of {len(nodes)} stages on {jobs} cores (logs: {LOGS}/<stage>.log)", flush=True)
+    failed = schedule(waiting, needs, set(nodes) - todo, jobs, seconds, t0)
+    kept.write_text(json.dumps(seconds, indent=1, sort_keys=True) + "\n")
+    if failed:
+        print(f"dvc repro failed at {', '.join(failed)}; not started: {', '.join(waiting) or 'none'}", file=sys.stderr)
+        return 1
+    print(f"all stages done in {(time.monotonic() - t0) / 60:.1f} min; checking that nothing is out of date", flush=True)
+    return subprocess.run(["dvc", "repro"]).returncode
+
+
+if __name__ == "__main__":
+    sys.exit(main())
