@@ -152,13 +152,13 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
   trials: 5                           # per state and controller; every controller meets the same trials
   standing_steps: 20                  # standing at theta_ref = 0: the model's 1-step z_x error
   online_repeats: 3                   # online adaptations from p = 0 per state, from different seeds
-  online_epochs: {proposed: 1, ours: 10}   # per training run: N^online_epoch of its designs' online adaptation
-                                      #   (the paper's 1 for its model; ours 10 passes per new sample: README)
-  online_pb_prior: {proposed: 0.0, ours: 0.02}   # per training run: weight lambda of a Gaussian prior on online p
-                                      #   (ours: lambda/2 (p - mu)' Sigma^-1 (p - mu), mu and Sigma the mean and
-                                      #   covariance of the model's trained p_k; a MAP estimate; 0: the paper's)
-  control_epochs: {proposed: 3, ours: 10}   # per training run: N^control_epoch of its designs' balance controller
-                                      #   (the paper's 3 for its model; ours 10, which the compiled controller affords: README)
+  online_epochs: {ours: 10}           # per training run: N^online_epoch of its designs' online adaptation (ours 10
+                                      #   passes per new sample: README); a run not named: online.n_epoch, the paper's
+  online_pb_prior: {ours: 0.02}       # per training run: weight lambda of a Gaussian prior on online p (ours:
+                                      #   lambda/2 (p - mu)' Sigma^-1 (p - mu), mu and Sigma the mean and covariance
+                                      #   of the model's trained p_k; a MAP estimate); a run not named: 0, the paper's
+  control_epochs: {ours: 10}          # per training run: N^control_epoch of its designs' balance controller (ours 10,
+                                      #   which the compiled controller affords: README); a run not named: control.n_epoch
   gate_threshold_m: 0.015             # validity gate (ours): hold theta_ref = 0 while the median |1-step
   gate_window: 10                     #   z_x prediction error| of the last gate_window steps exceeds this
   gate_latch: true                    # decide once per trial, from the steps standing before the push (false: every step)

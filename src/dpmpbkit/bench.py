@@ -183,11 +183,10 @@ def bench_ensemble(params, steps: int = 300) -> dict:
     trained = [TrainedModel.load(p) for p in paths]
     data = Dataset.load(data_path)
     s = data.s[len(data.s) // 3:]
-    control = dataclasses.replace(params.control, n_epoch=params.generalisation.control_epochs[design.run])
+    control, online, prior = params.generalisation.design_settings(design.run, params.control, params.online)
     controller = balance_controller_factory([t.model for t in trained], [t.pb[0] for t in trained], control)()
     control_ms = _step_times_ms(controller, s, steps)
-    online = dataclasses.replace(params.online, n_epoch=params.generalisation.online_epochs[design.run])
-    adapter = trained_online_adapter(trained, online, params.generalisation.online_pb_prior[design.run])
+    adapter = trained_online_adapter(trained, online, prior)
     online_ms = []
     for i in range(online.n_thre + 30):
         t = time.perf_counter()

@@ -30,8 +30,7 @@ SMALL = {
     "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 2.5], "trials": 1, "standing_steps": 4,
                        "online_repeats": 2, "workers": 2,
                        # two epochs leave the p_k close together (a large Sigma^-1): a weaker prior, still on
-                       "online_pb_prior": {"proposed": 0.0, "ours": 1e-4},
-                       "control_epochs": {"proposed": 1, "ours": 2}},
+                       "online_pb_prior": {"ours": 1e-4}, "control_epochs": {"ours": 2}},
     "render": {"width_px": 96, "height_px": 72, "fps": 5.0},
     "control_rate": {"train_epochs": [1, 1, 1, 1], "trials": 1, "long_horizon_steps": [3, 4, 4, 4],
                      "online_repeats": 1, "online_buffer_steps": [3, 9, 5, 4]},

@@ -1,3 +1,4 @@
+import dataclasses
 import math
 
 import numpy as np
@@ -150,6 +151,32 @@ def test_same_seed_same_observations_different_seed_different_noise(params):
     a, b, c = run(3), run(3), run(4)
     assert np.array_equal(a, b)
     assert not np.array_equal(a, c)
+
+
+def test_a_robot_stood_up_from_the_kept_settle_moves_bit_for_bit_as_one_that_settled(params):
+    """reset() copies the settled robot of a body state it has settled before (per process):
+    the copy must hold everything the physics carries on from, and the key everything a
+    settle depends on."""
+    from dpmpbkit.robot import humanoid
+
+    def run(robot_params, push):
+        robot = Humanoid(robot_params, params.shoes, BodyState(2.5, -1.0, 0.0, params.collect.shoe), seed=5)
+        out = [robot.reset()]
+        if push:
+            robot.schedule_push(30.0, 0.2, (1.0, 0.0, 0.0), 0.05, "chest")
+        for u in (0.01, -0.02, 0.0, 0.005):
+            out.append(robot.step(u))
+        return np.array(out)
+
+    humanoid._SETTLED.clear()
+    settled, kept = run(params.robot, push=True), run(params.robot, push=True)
+    assert np.array_equal(settled, kept)
+    softer = dataclasses.replace(params.robot, target_tension_n=60.0)  # not in the MJCF: the controls while settling
+    humanoid._SETTLED.clear()
+    alone = run(softer, push=False)
+    humanoid._SETTLED.clear()
+    run(params.robot, push=False)
+    assert np.array_equal(run(softer, push=False), alone)
 
 
 def test_unknown_shoe_is_a_clear_error(params):

@@ -29,6 +29,18 @@ def test_params_yaml_is_valid_and_typed(params):
     assert params.control.n_step == 6 and params.online.n_thre == 50
 
 
+def test_the_paper_designs_take_the_paper_sections_and_ours_its_own(params_dict):
+    """One source for the paper's N^control_epoch and N^online_epoch: a change of control.n_epoch
+    or online.n_epoch reaches E9's paper designs; ours keeps the values generalisation names."""
+    params = params_from_dict(edited(edited(params_dict, "control.n_epoch", 5), "online.n_epoch", 2))
+    g = params.generalisation
+    control, online, prior = g.design_settings(g.designs["paper"].run, params.control, params.online)
+    assert (control.n_epoch, online.n_epoch, prior) == (5, 2, 0.0)
+    assert control.c_l == params.control.c_l and online.learning_rate == params.online.learning_rate
+    control, online, prior = g.design_settings(g.designs["ours"].run, params.control, params.online)
+    assert (control.n_epoch, online.n_epoch, prior) == (10, 10, 0.02)
+
+
 @pytest.mark.parametrize(
     "path, value, message",
     [
@@ -54,14 +66,12 @@ def test_params_yaml_is_valid_and_typed(params):
         ("train_runs.ours.open_loop_steps", -1, "train_runs.ours.open_loop_steps: must be >= 0"),
         ("train_runs.ours.open_loop_steps", 20, "train_runs.ours.open_loop_steps: must be < train.sequence_length"),
         ("shoe_experiment.online_tests", ["Soft-Pink/X"], "shoe_experiment.online_tests"),
-        ("generalisation.online_epochs", {"proposed": 1},
-         "generalisation.online_epochs: needs a value for run 'ours'"),
+        ("generalisation.online_epochs", {"ours": 10, "our": 10},
+         "generalisation.online_epochs: names run 'our', which is no design's run"),
         ("generalisation.online_epochs.ours", 0, "generalisation.online_epochs: must be >= 1"),
-        ("generalisation.online_pb_prior", {"proposed": 0.0},
-         "generalisation.online_pb_prior: needs a value for run 'ours'"),
-        ("generalisation.online_pb_prior.ours", -0.1, "generalisation.online_pb_prior: must be finite and >= 0"),
-        ("generalisation.control_epochs", {"proposed": 3},
-         "generalisation.control_epochs: needs a value for run 'ours'"),
+        ("generalisation.online_pb_prior.ours", -0.1, "generalisation.online_pb_prior: must be >= 0"),
+        ("generalisation.control_epochs", {"proposed_nopb": 3},
+         "generalisation.control_epochs: names run 'proposed_nopb', which is no design's run"),
         ("generalisation.control_epochs.ours", 0, "generalisation.control_epochs: must be >= 1"),
         ("generalisation.designs.ours.fallback", "pd1", "generalisation.designs.ours.fallback: unknown fallback 'pd1'"),
         ("generalisation.designs.drawn.fallback", "pd_tuned",

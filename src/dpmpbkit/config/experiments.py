@@ -4,9 +4,14 @@ generalisation grid; and E10's control rates."""
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from .base import COLLECTION_METHODS, _check
+
+if TYPE_CHECKING:  # sections imports this module
+    from .sections import ControlParams, OnlineParams
 
 
 @dataclass(frozen=True)
@@ -80,9 +85,10 @@ class GeneralisationParams:
     trials: int  # push trials per state and controller (the push of push.*)
     standing_steps: int  # control steps standing at theta_ref = 0 for the model's 1-step z error
     online_repeats: int  # online adaptations per state from different seeds (the spread of p)
-    online_epochs: dict[str, int]  # per training run: N^online_epoch of its designs' online adaptation (paper: 1)
-    online_pb_prior: dict[str, float]  # per training run: weight lambda of a Gaussian prior on online p (paper: 0)
-    control_epochs: dict[str, int]  # per training run: N^control_epoch of its designs' balance controller (paper: 3)
+    # Per training run named (ours), in place of the paper's settings (design_settings):
+    online_epochs: dict[str, int]  # N^online_epoch of its designs' online adaptation (else online.n_epoch)
+    online_pb_prior: dict[str, float]  # weight lambda of a Gaussian prior on online p (else 0, the paper's)
+    control_epochs: dict[str, int]  # N^control_epoch of its designs' balance controller (else control.n_epoch)
     gate_threshold_m: float  # validity gate: hold theta_ref while the median |1-step z_x error|
     gate_window: int  # over the last gate_window steps exceeds gate_threshold_m
     gate_latch: bool  # decide once per trial, from the steps standing before the push (else every step)
@@ -97,25 +103,26 @@ class GeneralisationParams:
         _check(self.trials >= 1, "trials", "must be >= 1")
         _check(self.standing_steps >= 3, "standing_steps", "must be >= 3")
         _check(self.online_repeats >= 1, "online_repeats", "must be >= 1")
-        for name, design in self.designs.items():
-            _check(design.run in self.online_epochs, "online_epochs",
-                   f"needs a value for run {design.run!r} (of design {name!r})")
-        _check(all(n >= 1 for n in self.online_epochs.values()), "online_epochs", "must be >= 1")
-        for name, design in self.designs.items():
-            _check(design.run in self.online_pb_prior, "online_pb_prior",
-                   f"needs a value for run {design.run!r} (of design {name!r})")
-        _check(all(w >= 0 for w in self.online_pb_prior.values()), "online_pb_prior",
-               "must be finite and >= 0 (0: the paper's online p, no prior)")
-        for name, design in self.designs.items():
-            _check(design.run in self.control_epochs, "control_epochs",
-                   f"needs a value for run {design.run!r} (of design {name!r})")
-        _check(all(n >= 1 for n in self.control_epochs.values()), "control_epochs", "must be >= 1")
+        runs = sorted({d.run for d in self.designs.values()})
+        for name, least in (("online_epochs", 1), ("online_pb_prior", 0), ("control_epochs", 1)):
+            for run, value in getattr(self, name).items():
+                _check(run in runs, name, f"names run {run!r}, which is no design's run; the designs' runs: {runs}")
+                _check(value >= least, name, f"must be >= {least}")
         _check(self.gate_threshold_m > 0, "gate_threshold_m", "must be > 0")
         _check(self.gate_window >= 1, "gate_window", "must be >= 1")
         _check(self.gate_pulse_rad > 0, "gate_pulse_rad", "must be > 0")
         _check(-1 <= self.gate_pulse_min_correlation <= 1, "gate_pulse_min_correlation", "must be in [-1, 1]")
         _check(len(self.designs) >= 1, "designs", "needs at least one design")
         _check(self.workers >= 1, "workers", "must be >= 1")
+
+    def design_settings(self, run: str, control: ControlParams, online: OnlineParams
+                        ) -> tuple[ControlParams, OnlineParams, float]:
+        """The balance controller's and the online adaptation's settings of the designs whose
+        model is training run ``run``, and the weight of the prior on their online p: the
+        paper's (``control``, ``online``, 0) unless this section names ``run``."""
+        return (dataclasses.replace(control, n_epoch=self.control_epochs.get(run, control.n_epoch)),
+                dataclasses.replace(online, n_epoch=self.online_epochs.get(run, online.n_epoch)),
+                self.online_pb_prior.get(run, 0.0))
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ MUJOCO_WARNINGS: list[str] = []  # MuJoCo's own warning texts, newest last (kept
 # Per process, so that a robot built or reset again costs a copy instead of a compile or a
 # settle; copies continue bit for bit as a new compile or settle would (the same numbers):
 _COMPILED: dict[str, tuple] = {}  # MJCF -> (model before the shoe, its tendon-length map)
-_SETTLED: OrderedDict = OrderedDict()  # (MJCF, shoe, body state, settle steps) -> MjData after the settle
+_SETTLED: OrderedDict = OrderedDict()  # (robot params, shoe, body state) -> MjData after the settle
 SETTLED_KEPT = 64  # body states whose settled robot is kept (least recently used dropped)
 
 
@@ -205,7 +205,7 @@ class Humanoid:
         self._push_remaining = 0
         self._push_delay = 0
         n_settle = int(round(self.params.settle_s / self.params.timestep_s))
-        key = (self.xml, self.shoe, self.body_state, n_settle)
+        key = (self.params, self.shoe, self.body_state)  # all a settle depends on (the MJCF is made of params)
         if key in _SETTLED:
             mujoco.mj_copyData(self.data, self.model, _SETTLED[key])
             _SETTLED.move_to_end(key)

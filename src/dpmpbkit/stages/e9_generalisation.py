@@ -16,7 +16,6 @@ and the spread of online p over repeats from different seeds.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -135,10 +134,9 @@ def _state_job(job: tuple[int, float, float]) -> dict:
     standing: dict[tuple, dict] = {}  # per (model(s), kind of p): and their standing error
     for name, (trained, pulse, fallback) in c["designs"].items():
         runs, models = tuple(t.run for t in trained), [t.model for t in trained]
+        design_control, adaptation, weight = g.design_settings(runs[0], control, online_params)
         if runs not in online:
             seeds = [stream_seed(c["seed"], "generalisation_online", index, r) for r in range(g.online_repeats)]
-            adaptation = dataclasses.replace(online_params, n_epoch=g.online_epochs[runs[0]])
-            weight = g.online_pb_prior[runs[0]]
             online[runs] = online_end_points(lambda: trained_online_adapter(trained, adaptation, weight), body,
                                              seeds, adaptation.control_steps, robot, shoes, collect)
         ends, falls = online[runs]
@@ -148,7 +146,6 @@ def _state_job(job: tuple[int, float, float]) -> dict:
         grid = trained[0].grid
         near = nearest_state_index(grid, (spine, offset))
         row["trained"][name] = bool(np.allclose(grid[near], (spine, offset)))
-        design_control = dataclasses.replace(control, n_epoch=g.control_epochs[runs[0]])
         for kind, pbs in (("online", ends[0].reshape(len(trained), -1)), ("nearest", [t.pb[near] for t in trained])):
             gates: list = []
             m = pushed(_controller(models, pbs, design_control, pulse, g, collect, gates, baselines[fallback]))
