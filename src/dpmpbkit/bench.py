@@ -169,6 +169,7 @@ def bench_ensemble(params, steps: int = 300) -> dict:
 
     import torch
 
+    from .config import design_settings
     from .control import balance_controller_factory
     from .data import Dataset
     from .model import TrainedModel, trained_online_adapter
@@ -183,7 +184,7 @@ def bench_ensemble(params, steps: int = 300) -> dict:
     trained = [TrainedModel.load(p) for p in paths]
     data = Dataset.load(data_path)
     s = data.s[len(data.s) // 3:]
-    control, online, prior = params.generalisation.design_settings(design.run, params.control, params.online)
+    control, online, prior = design_settings(params.generalisation, design.run, params.control, params.online)
     controller = balance_controller_factory([t.model for t in trained], [t.pb[0] for t in trained], control)()
     control_ms = _step_times_ms(controller, s, steps)
     adapter = trained_online_adapter(trained, online, prior)

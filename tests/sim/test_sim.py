@@ -157,7 +157,7 @@ def test_a_robot_stood_up_from_the_kept_settle_moves_bit_for_bit_as_one_that_set
     """reset() copies the settled robot of a body state it has settled before (per process):
     the copy must hold everything the physics carries on from, and the key everything a
     settle depends on."""
-    from dpmpbkit.robot import humanoid
+    from dpmpbkit.robot import kept
 
     def run(robot_params, push):
         robot = Humanoid(robot_params, params.shoes, BodyState(2.5, -1.0, 0.0, params.collect.shoe), seed=5)
@@ -168,13 +168,13 @@ def test_a_robot_stood_up_from_the_kept_settle_moves_bit_for_bit_as_one_that_set
             out.append(robot.step(u))
         return np.array(out)
 
-    humanoid._SETTLED.clear()
-    settled, kept = run(params.robot, push=True), run(params.robot, push=True)
-    assert np.array_equal(settled, kept)
+    kept.forget()
+    settled, again = run(params.robot, push=True), run(params.robot, push=True)
+    assert np.array_equal(settled, again)
     softer = dataclasses.replace(params.robot, target_tension_n=60.0)  # not in the MJCF: the controls while settling
-    humanoid._SETTLED.clear()
+    kept.forget()
     alone = run(softer, push=False)
-    humanoid._SETTLED.clear()
+    kept.forget()
     run(params.robot, push=False)
     assert np.array_equal(run(softer, push=False), alone)
 

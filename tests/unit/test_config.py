@@ -5,7 +5,7 @@ import sys
 import pytest
 import yaml
 
-from dpmpbkit.config import ConfigError, load_params, params_from_dict
+from dpmpbkit.config import ConfigError, design_settings, load_params, params_from_dict
 
 
 def edited(params_dict, path, value=None, delete=False):
@@ -34,10 +34,10 @@ def test_the_paper_designs_take_the_paper_sections_and_ours_its_own(params_dict)
     or online.n_epoch reaches E9's paper designs; ours keeps the values generalisation names."""
     params = params_from_dict(edited(edited(params_dict, "control.n_epoch", 5), "online.n_epoch", 2))
     g = params.generalisation
-    control, online, prior = g.design_settings(g.designs["paper"].run, params.control, params.online)
+    control, online, prior = design_settings(g, g.designs["paper"].run, params.control, params.online)
     assert (control.n_epoch, online.n_epoch, prior) == (5, 2, 0.0)
     assert control.c_l == params.control.c_l and online.learning_rate == params.online.learning_rate
-    control, online, prior = g.design_settings(g.designs["ours"].run, params.control, params.online)
+    control, online, prior = design_settings(g, g.designs["ours"].run, params.control, params.online)
     assert (control.n_epoch, online.n_epoch, prior) == (10, 10, 0.02)
 
 

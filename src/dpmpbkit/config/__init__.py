@@ -8,6 +8,7 @@ Units follow the paper: a key ending in ``_deg`` is in degrees, ``_rad`` in radi
 the code converts to SI at the point of use.
 """
 
+from .designs import design_settings
 from .loading import load_params, params_from_dict, read_params_dict
 from .rates import RateSetting, rate_online, rate_setting
 from .sections import (COLLECTION_METHODS, CollectParams, ConfigError, ControlParams, ControlRateParams, DesignParams, DrawnStatesParams,
@@ -18,4 +19,5 @@ from .sections import (COLLECTION_METHODS, CollectParams, ConfigError, ControlPa
 __all__ = ["load_params", "params_from_dict", "read_params_dict", "ConfigError", "COLLECTION_METHODS", "Params", "RobotParams",
            "NoiseParams", "ShoeParams", "CollectParams", "ModelParams", "TrainParams", "TrainRunParams",
            "OnlineParams", "ControlParams", "PushParams", "ShoeExperimentParams", "DrawnStatesParams", "DesignParams",
-           "GeneralisationParams", "RenderParams", "ControlRateParams", "RateSetting", "rate_online", "rate_setting"]
+           "GeneralisationParams", "RenderParams", "ControlRateParams", "RateSetting", "rate_online", "rate_setting",
+           "design_settings"]

@@ -4,14 +4,9 @@ generalisation grid; and E10's control rates."""
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from .base import COLLECTION_METHODS, _check
-
-if TYPE_CHECKING:  # sections imports this module
-    from .sections import ControlParams, OnlineParams
 
 
 @dataclass(frozen=True)
@@ -85,7 +80,7 @@ class GeneralisationParams:
     trials: int  # push trials per state and controller (the push of push.*)
     standing_steps: int  # control steps standing at theta_ref = 0 for the model's 1-step z error
     online_repeats: int  # online adaptations per state from different seeds (the spread of p)
-    # Per training run named (ours), in place of the paper's settings (design_settings):
+    # Per training run named (ours), in place of the paper's settings (config.design_settings):
     online_epochs: dict[str, int]  # N^online_epoch of its designs' online adaptation (else online.n_epoch)
     online_pb_prior: dict[str, float]  # weight lambda of a Gaussian prior on online p (else 0, the paper's)
     control_epochs: dict[str, int]  # N^control_epoch of its designs' balance controller (else control.n_epoch)
@@ -115,14 +110,6 @@ class GeneralisationParams:
         _check(len(self.designs) >= 1, "designs", "needs at least one design")
         _check(self.workers >= 1, "workers", "must be >= 1")
 
-    def design_settings(self, run: str, control: ControlParams, online: OnlineParams
-                        ) -> tuple[ControlParams, OnlineParams, float]:
-        """The balance controller's and the online adaptation's settings of the designs whose
-        model is training run ``run``, and the weight of the prior on their online p: the
-        paper's (``control``, ``online``, 0) unless this section names ``run``."""
-        return (dataclasses.replace(control, n_epoch=self.control_epochs.get(run, control.n_epoch)),
-                dataclasses.replace(online, n_epoch=self.online_epochs.get(run, online.n_epoch)),
-                self.online_pb_prior.get(run, 0.0))
 
 
 @dataclass(frozen=True)

@@ -18,15 +18,13 @@ the model's own tendon-length-vs-angle map, evaluated at ``theta_ref + theta_off
 
 from __future__ import annotations
 
-import copy
 import math
-from collections import OrderedDict
 
 import mujoco
 import numpy as np
 
 from ..config import RobotParams, ShoeParams
-from . import mjcf
+from . import kept, mjcf
 from .body_state import BodyState
 from .layout import N_MUSCLES, N_ZMP
 
@@ -38,11 +36,6 @@ DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWAR
                        mujoco.mjtWarning.mjWARN_CNSTRFULL)
 MAX_SPEED = 100.0  # m/s or rad/s: no body of a standing, pushed or falling robot moves this fast
 MUJOCO_WARNINGS: list[str] = []  # MuJoCo's own warning texts, newest last (kept out of the user's folder)
-# Per process, so that a robot built or reset again costs a copy instead of a compile or a
-# settle; copies continue bit for bit as a new compile or settle would (the same numbers):
-_COMPILED: dict[str, tuple] = {}  # MJCF -> (model before the shoe, its tendon-length map)
-_SETTLED: OrderedDict = OrderedDict()  # (robot params, shoe, body state) -> MjData after the settle
-SETTLED_KEPT = 64  # body states whose settled robot is kept (least recently used dropped)
 
 
 def _keep_warning(text: str) -> None:
@@ -52,20 +45,6 @@ def _keep_warning(text: str) -> None:
 
 # Without a handler MuJoCo writes MUJOCO_LOG.TXT into the current folder.
 mujoco.set_mju_user_warning(_keep_warning)
-
-
-def _tendon_length_map(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
-    """The model's own muscle-length-vs-ankle-pitch map (roll 0), tabulated."""
-    angles = np.linspace(-1.2, 1.2, 2401)
-    scratch = mujoco.MjData(model)
-    tendons = [model.tendon(n).id for n in mjcf.MUSCLE_NAMES]
-    pitch = [model.jnt_qposadr[model.joint(f"ankle_pitch_{side}").id] for side in ("l", "r")]
-    lengths = np.empty((angles.size, N_MUSCLES))
-    for i, a in enumerate(angles):
-        scratch.qpos[pitch] = a
-        mujoco.mj_fwdPosition(model, scratch)
-        lengths[i] = scratch.ten_length[tendons]
-    return angles, lengths
 
 
 class RobotFellError(RuntimeError):
@@ -97,11 +76,7 @@ class Humanoid:
             servo_stiffness_nm_per_rad=robot.servo_stiffness_nm_per_rad,
             servo_damping_nms_per_rad=robot.servo_damping_nms_per_rad,
         )
-        if self.xml not in _COMPILED:
-            model = mujoco.MjModel.from_xml_string(self.xml)
-            _COMPILED[self.xml] = (model, _tendon_length_map(model))
-        template, (self._length_map_angles, self._length_map) = _COMPILED[self.xml]
-        self.model = copy.copy(template)  # a copy of its own: the shoe is written into it
+        self.model, self._length_map_angles, self._length_map = kept.compiled(self.xml)  # the shoe is written into it
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._chest_id = m.body("chest").id
@@ -204,25 +179,21 @@ class Humanoid:
         self.theta_ref = 0.0
         self._push_remaining = 0
         self._push_delay = 0
-        n_settle = int(round(self.params.settle_s / self.params.timestep_s))
-        key = (self.params, self.shoe, self.body_state)  # all a settle depends on (the MJCF is made of params)
-        if key in _SETTLED:
-            mujoco.mj_copyData(self.data, self.model, _SETTLED[key])
-            _SETTLED.move_to_end(key)
-        else:
-            self._standing_pose()
-            self.data.xfrc_applied[:] = 0.0
-            self._set_controls(0.0)
-            if n_settle:
-                mujoco.mj_step(self.model, self.data, nstep=n_settle)
-            _SETTLED[key] = copy.copy(self.data)
-            while len(_SETTLED) > SETTLED_KEPT:
-                _SETTLED.popitem(last=False)
+        kept.settle((self.params, self.shoe, self.body_state), self.model, self.data, self._settle)  # all it depends on
         self._check_health()
         if self.fallen:
             raise RobotFellError(f"the robot falls while standing still in body state {self.body_state.name}")
         self.time_steps = 0
         return self.observe()
+
+    def _settle(self) -> None:
+        """The standing pose, then ``settle_s`` of physics at theta_ref = 0."""
+        self._standing_pose()
+        self.data.xfrc_applied[:] = 0.0
+        self._set_controls(0.0)
+        n = int(round(self.params.settle_s / self.params.timestep_s))
+        if n:
+            mujoco.mj_step(self.model, self.data, nstep=n)
 
     def step(self, theta_ref: float) -> np.ndarray:
         """Hold theta_ref (rad) for one control period; return the new state s."""

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..analysis.metrics import clearly_below, push_metrics
 from ..config import (CollectParams, ControlParams, GeneralisationParams, OnlineParams, PushParams, RobotParams,
-                      ShoeParams)
+                      ShoeParams, design_settings)
 from ..control import (GradientBalanceController, HoldController, PDController, PulseCheck, ValidityGate,
                        balance_controller_factory)
 from ..io import read_json, write_json
@@ -134,7 +134,7 @@ def _state_job(job: tuple[int, float, float]) -> dict:
     standing: dict[tuple, dict] = {}  # per (model(s), kind of p): and their standing error
     for name, (trained, pulse, fallback) in c["designs"].items():
         runs, models = tuple(t.run for t in trained), [t.model for t in trained]
-        design_control, adaptation, weight = g.design_settings(runs[0], control, online_params)
+        design_control, adaptation, weight = design_settings(g, runs[0], control, online_params)
         if runs not in online:
             seeds = [stream_seed(c["seed"], "generalisation_online", index, r) for r in range(g.online_repeats)]
             online[runs] = online_end_points(lambda: trained_online_adapter(trained, adaptation, weight), body,
