@@ -111,7 +111,6 @@ class GeneralisationParams:
         _check(self.workers >= 1, "workers", "must be >= 1")
 
 
-
 @dataclass(frozen=True)
 class TrainRunParams:
     """One training run (E2, E8): the collected data it uses and whether p is learnt."""
