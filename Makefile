@@ -4,10 +4,12 @@
 SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
-# make repro JOBS=1: one dvc process (a plain dvc repro); 2: two stages at a time (tools/repro.py)
+# make repro JOBS=1: one stage at a time; 2: two stages at a time (tools/repro.py)
 JOBS ?= 2
 STAMP := $(VENV)/.dpmpbkit-installed
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
+# this working copy's code first, whatever folder the shared venv's editable install points to
+export PYTHONPATH := $(CURDIR)/src
 export MPLBACKEND := Agg
 
 .PHONY: setup repro test bench plots verify clean-venv

@@ -5,7 +5,7 @@
 # module (tests/pipeline/test_dvc_deps.py keeps that list true). The training runs are
 # params.yaml's train_runs.
 vars:
-  - nb: tools/run_notebook.sh  # papermill, then nbstripout of run-to-run metadata
+  - nb: tools/run_notebook.py  # papermill, then nbstripout of run-to-run metadata
 
 # `dvc plots show` draws the training curves (train and held-out MSE per epoch, every run,
 # once each) and shows the study's figures as images.
@@ -36,7 +36,7 @@ stages:
         -p method ${item} -p out_path data/collect/${item}.npz
       deps:
         - notebooks/01_collect.ipynb
-        - tools/run_notebook.sh
+        - tools/run_notebook.py
         - src/dpmpbkit/__init__.py
         - src/dpmpbkit/analysis/__init__.py
         - src/dpmpbkit/analysis/metrics.py
@@ -76,7 +76,7 @@ stages:
       -p method proposed -p experiment shoes -p out_path data/collect/shoes.npz
     deps:
       - notebooks/01_collect.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
@@ -114,7 +114,7 @@ stages:
       -p method proposed -p experiment drawn -p out_path data/collect/drawn.npz
     deps:
       - notebooks/01_collect.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
@@ -150,7 +150,7 @@ stages:
     cmd: ${nb} notebooks/01_collect_summary.ipynb outputs/notebooks/01_collect_summary.ipynb
     deps:
       - notebooks/01_collect_summary.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
@@ -186,7 +186,7 @@ stages:
         -p model_path data/models/${key}.pt -p curve_path metrics/curves/train_${key}.csv
       deps:
         - notebooks/02_train.ipynb
-        - tools/run_notebook.sh
+        - tools/run_notebook.py
         - src/dpmpbkit/__init__.py
         - src/dpmpbkit/analysis/__init__.py
         - src/dpmpbkit/analysis/metrics.py
@@ -217,7 +217,7 @@ stages:
     cmd: ${nb} notebooks/03_pb_map.ipynb outputs/notebooks/03_pb_map.ipynb
     deps:
       - notebooks/03_pb_map.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
@@ -253,7 +253,7 @@ stages:
     cmd: ${nb} notebooks/04_online.ipynb outputs/notebooks/04_online.ipynb
     deps:
       - notebooks/04_online.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
@@ -293,7 +293,7 @@ stages:
     cmd: ${nb} notebooks/05_push.ipynb outputs/notebooks/05_push.ipynb
     deps:
       - notebooks/05_push.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
@@ -341,7 +341,7 @@ stages:
     cmd: ${nb} notebooks/06_shoes.ipynb outputs/notebooks/06_shoes.ipynb
     deps:
       - notebooks/06_shoes.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
@@ -384,7 +384,7 @@ stages:
     cmd: ${nb} notebooks/07_generalisation.ipynb outputs/notebooks/07_generalisation.ipynb
     deps:
       - notebooks/07_generalisation.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
@@ -439,7 +439,7 @@ stages:
         -p index ${item} -p model_path data/models/rate_${key}.pt -p curve_path metrics/curves/train_rate_${key}.csv
       deps:
         - notebooks/10_rate_model.ipynb
-        - tools/run_notebook.sh
+        - tools/run_notebook.py
         - src/dpmpbkit/__init__.py
         - src/dpmpbkit/analysis/__init__.py
         - src/dpmpbkit/analysis/metrics.py
@@ -476,7 +476,7 @@ stages:
     cmd: ${nb} notebooks/11_control_rate.ipynb outputs/notebooks/11_control_rate.ipynb
     deps:
       - notebooks/11_control_rate.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
@@ -522,7 +522,7 @@ stages:
     cmd: ${nb} notebooks/08_summary.ipynb outputs/notebooks/08_summary.ipynb
     deps:
       - notebooks/08_summary.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/claims.py
@@ -558,7 +558,7 @@ stages:
     cmd: ${nb} notebooks/09_render.ipynb outputs/notebooks/09_render.ipynb
     deps:
       - notebooks/09_render.ipynb
-      - tools/run_notebook.sh
+      - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/clips.py

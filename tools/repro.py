@@ -11,7 +11,13 @@ A last plain `dvc repro` checks that nothing is out of date.
 
 Each stage's output goes to .dvc/tmp/repro/<stage>.log (shown when it fails); the wall
 time of each stage is kept in .dvc/tmp/repro/seconds.json and orders the next run (the
-seconds below when none is kept). --jobs 1 is a plain `dvc repro`.
+seconds below when none is kept). --jobs 1 runs the stages one at a time.
+
+Before any stage runs, params.yaml is checked (`python -m dpmpbkit check-params`) and every
+source notebook is read: a bad value stops here, with one line and status 2, while every
+output is still in place. DVC deletes a stage's outputs before it runs the stage; when the
+stage fails, its previous outputs are put back (`dvc checkout --force` from DVC's cache, and
+`git checkout` for the metrics and figures git keeps), and a line says so.
 """
 
 from __future__ import annotations
@@ -31,6 +37,41 @@ ESTIMATE_S = {"rate_model@100hz": 300, "rate_model@50hz": 260, "rate_model@15hz"
               "train@ours_member1": 110, "train@ours_member2": 110, "train@shoes": 80, "generalisation": 420,
               "control_rate": 150, "push": 60}
 DEFAULT_S = 40
+
+
+def preflight() -> str | None:
+    """What stops the run before any stage starts: a params.yaml that does not validate, a
+    source notebook that cannot be read. None when all is well."""
+    out = subprocess.run([sys.executable, "-m", "dpmpbkit", "check-params"], capture_output=True, text=True)
+    if out.returncode != 0:
+        return (out.stderr.strip().splitlines() or [f"check-params exited {out.returncode}"])[-1]
+    import nbformat
+
+    for notebook in sorted(Path("notebooks").glob("*.ipynb")):
+        try:
+            nbformat.validate(nbformat.read(notebook, as_version=4))
+        except Exception as exc:  # noqa: BLE001 (JSON, schema or I/O: each is "cannot be read")
+            return f"error: {notebook}: not a readable notebook ({str(exc).strip().splitlines()[0][:200]})"
+    return None
+
+
+def restore(stage: str) -> str:
+    """Put back the outputs that ``stage`` had before it failed: DVC's cache for the cached
+    ones, git for the metrics and figures it tracks. Returns what was done, in words."""
+    import yaml
+
+    lock = Path("dvc.lock")
+    entry = (yaml.safe_load(lock.read_text()) or {}).get("stages", {}).get(stage) if lock.exists() else None
+    if not entry:
+        return f"{stage} has no earlier outputs to put back (not in dvc.lock)"
+    subprocess.run(["dvc", "checkout", "--force", "--quiet", stage], capture_output=True)
+    paths = [out["path"] for out in entry.get("outs", [])]
+    tracked = subprocess.run(["git", "ls-files", "--", *paths], capture_output=True, text=True).stdout.split()
+    if tracked:
+        subprocess.run(["git", "checkout", "--", *tracked], capture_output=True)
+    missing = [p for p in paths if not Path(p).exists()]
+    return (f"put back the previous outputs of {stage} (dvc checkout --force; git checkout of {len(tracked)} "
+            f"git-tracked file(s))" + (f"; still missing: {', '.join(missing)}" if missing else ""))
 
 
 def dvc(*args: str) -> str:
@@ -110,22 +151,28 @@ def schedule(waiting: list[str], needs: dict[str, set[str]], done: set[str], job
                     failed.append(stage)
                     print(f"{stamp()} FAILED {stage} (exit {proc.returncode}); the end of its log:", flush=True)
                     print((LOGS / f"{stage}.log").read_text()[-6000:], flush=True)
+                    print(f"{stamp()} {restore(stage)}", flush=True)
     except KeyboardInterrupt:
         for proc, _, _ in running.values():
-            proc.terminate()
+            proc.terminate()  # its stage's runner sees DVC go and stops papermill and the kernel
+        for stage, (proc, _, _) in running.items():
+            proc.wait()
+            print(f"{stamp()} interrupted {stage}; {restore(stage)}", flush=True)
         raise
     return failed
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--jobs", type=int, default=2, help="cores to use (1: a plain dvc repro)")
+    parser.add_argument("--jobs", type=int, default=2, help="cores to use (1: one stage at a time)")
     jobs = parser.parse_args().jobs
     if jobs < 1:
         print(f"repro.py: --jobs must be >= 1, got {jobs}", file=sys.stderr)
         return 2
-    if jobs == 1:
-        return subprocess.run(["dvc", "repro"]).returncode
+    problem = preflight()
+    if problem:
+        print(f"{problem} (nothing was run; every output is as it was)", file=sys.stderr)
+        return 2
 
     nodes, needs = stage_graph()
     todo = changed_stages(nodes, needs)

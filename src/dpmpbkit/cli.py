@@ -34,7 +34,7 @@ def _params(args):
     try:
         return load_params(args.params, given)
     except ConfigError as exc:
-        text = str(exc)
+        text = getattr(exc, "key_error", str(exc))
         for flag, key in FLAG_KEYS.items():
             if key in given and (text.startswith(key + ":") or text.startswith(key + "[")):
                 rule = text.split(":", 1)[1].strip()
@@ -47,10 +47,15 @@ def _existing(path: str | None, what: str) -> None:
         raise FileNotFoundError(f"{what} {path} does not exist")
 
 
-def _writable(path: str | None, flag: str) -> None:
-    """The folder of an output file exists and can be written, checked before any work."""
+def _writable(path: str | None, flag: str, overwrite: bool = True) -> None:
+    """The folder of an output file exists and can be written, and the path is no folder (nor,
+    unless ``overwrite``, an existing file), checked before any work."""
     if path is None:
         return
+    if Path(path).is_dir():
+        raise ValueError(f"{flag} {path}: is a folder (name the file to write)")
+    if not overwrite and Path(path).exists():
+        raise ValueError(f"{flag} {path}: exists (pass --force to overwrite it)")
     folder = Path(path).parent
     if not folder.is_dir() or not os.access(folder, os.W_OK):
         raise ValueError(f"{flag} {path}: cannot write there (the folder {folder} must exist and be writable)")
@@ -97,7 +102,8 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     """A controller factory by name, as the command line builds it: ``none``, ``pd`` or ``dpmpb``.
 
     ``dpmpb`` needs ``model_path`` (a model file, or a list of them: their ensemble) and
-    either ``pb_state_deg`` (the trained p of that (spine, offset)) or ``pb_online`` (p
+    either ``pb_state_deg`` (the trained p of that (spine, offset) with ``body``'s elbow and
+    shoe; an error if the model did not train that body state) or ``pb_online`` (p
     adapted online from 0 in ``body`` first, as in E4; each member's own, on the same samples;
     with ``pb_prior`` > 0, under a Gaussian prior of that weight on the trained p).
     Returns (factory, info) where info says what was used.
@@ -105,6 +111,7 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     from .control import HoldController, PDController, balance_controller_factory
     from .loops import adapt_online
     from .model import TrainedModel, trained_online_adapter
+    from .robot import ROBOT_NAME, BodyState
 
     if kind == "none":
         return HoldController, {"controller": "none"}
@@ -124,7 +131,7 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     if pb_prior is not None and pb_prior < 0:
         raise ValueError(f"--pb-prior {pb_prior}: must be >= 0 (0: the paper's online p)")
     paths = [model_path] if isinstance(model_path, (str, Path)) else list(model_path)
-    trained = [TrainedModel.load(path) for path in paths]
+    trained = [TrainedModel.load(path, ROBOT_NAME, p.robot.control_period_s) for path in paths]
     control = p.control if control is None else control
     models = [t.model for t in trained]
     balance_controller_factory(models, [t.pb[0] for t in trained], control)()  # an ensemble's data checked first
@@ -133,7 +140,8 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
         path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, p.robot, p.shoes, p.collect)
         pbs, source = path[-1].reshape(len(trained), -1), f"online in {body.name} ({falls} falls while adapting)"
     else:
-        pbs, source = [t.pb_of(pb_state_deg) for t in trained], f"trained p of {tuple(pb_state_deg)}"
+        pb_body = BodyState(float(pb_state_deg[0]), float(pb_state_deg[1]), body.elbow_pitch_deg, body.shoe)
+        pbs, source = [t.pb_of(pb_body) for t in trained], f"trained p of {pb_body.label}"
     factory = balance_controller_factory(models, pbs, control)
     one = len(trained) == 1
     info = {"controller": "dpmpb", "model": str(paths[0]) if one else [str(x) for x in paths],
@@ -162,15 +170,17 @@ def _cmd_push(args) -> int:
 
 def _push_setup(args):
     """The params, body state, push and controller of a push/render command line, checked."""
-    from .robot import LINKS, BodyState, check_body_state
+    from .robot import BodyState, check_body_state, check_link
 
     if args.shoe is not None:
         shoes = load_params(args.params).shoes
         if args.shoe not in shoes:
             raise ConfigError(f"--shoe {args.shoe}: unknown shoe (params.yaml's shoes are {', '.join(shoes)})")
     p = _params(args)
-    if p.push.link not in LINKS:
-        raise ValueError(f"--link {p.push.link}: no such link (the robot's links are {', '.join(LINKS)})")
+    try:
+        check_link(p.push.link)
+    except ValueError as exc:
+        raise ValueError(f"--{exc}") from None
     check_body_state(args.spine, args.offset, args.elbow)
     if args.controller == "dpmpb":
         for path in args.model or []:
@@ -213,7 +223,7 @@ def _cmd_export_mjcf(args) -> int:
     if shoe not in p.shoes:
         raise ConfigError(f"--shoe {shoe}: unknown shoe (params.yaml's shoes are {', '.join(p.shoes)})")
     check_body_state(args.spine, args.offset, args.elbow)
-    _writable(args.out, "--out")
+    _writable(args.out, "--out", overwrite=args.force)
     body = BodyState(args.spine, args.offset, args.elbow, shoe)
     write_text(args.out, body_state_mjcf(p.robot, p.shoes, body))
     print(f"{args.out}: the robot in {body.label} (keyframe 'standing'); watch it with "
@@ -227,6 +237,9 @@ def _cmd_claims(args) -> int:
                             write_claims)
 
     p = load_params(args.params)
+    for seed in args.seeds:
+        if not 0 <= seed < 2 ** 32:
+            raise ValueError(f"--seeds {seed}: must be in [0, 2**32) (the rule of seed)")
     wrong = p.push.wrong_pb_states_deg
     if args.workspace:
         print(render_markdown(evaluate_claims([workspace_metrics()], wrong), [p.seed]))

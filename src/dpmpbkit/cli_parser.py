@@ -126,7 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="dpmpb: a trained model file, e.g. data/models/proposed.pt; several files trained on the "
                             "same data: their ensemble (E9's ours: data/models/ours.pt data/models/ours_member1.pt "
                             "data/models/ours_member2.pt)")
-        p.add_argument("--pb-state", type=pair, metavar="SPINE,OFFSET", help="dpmpb: use the trained p of this state")
+        p.add_argument("--pb-state", type=pair, metavar="SPINE,OFFSET", help="dpmpb: use the trained p of this (spine, offset) in the run's elbow and shoe")
         p.add_argument("--pb-online", action="store_true", help="dpmpb: adapt p online from 0 in this body state first")
         p.add_argument("--online-epochs", type=int, help=of(
             "dpmpb --pb-online: passes over the buffer per new sample, N^online_epoch (E9's ours design: "
@@ -168,7 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--offset", type=finite, default=0.0, help="ankle calibration offset theta^offset_a-p [deg]")
     p.add_argument("--elbow", type=finite, default=0.0, help="elbow pitch theta_e-p [deg]")
     p.add_argument("--shoe", help=of(f"the shoe, one of {shoes}", ("collect.shoe", val(lambda q: q.collect.shoe))))
-    p.add_argument("--out", required=True, help="the MJCF file to write (.xml)")
+    p.add_argument("--out", required=True, help="the MJCF file to write (.xml); an existing file only with --force")
+    p.add_argument("--force", action="store_true", help="overwrite --out if it exists")
 
 
     p = command("claims", "the claims table over seeds (DVC's experiment queue) into metrics/claims.md",

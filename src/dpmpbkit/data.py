@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 
 from .io import FileFormatError, read_npz, write_npz
-from .robot import STATE_LABELS, BodyState
+from .robot import BodyState
 
 
 DATASET_ARRAYS = ("s", "u", "state_index", "segment", "falls", "diverged", "spine_pitch_deg", "ankle_offset_deg",
-                  "elbow_pitch_deg", "shoe")
+                  "elbow_pitch_deg", "shoe", "robot", "control_period_s", "state_labels")
 
 
 def _check_shapes(path, z: dict) -> None:
@@ -49,7 +49,9 @@ class Dataset:
     Arrays have one row per sample: ``s`` (T, N_s), ``u`` (T, N_u), ``state_index`` (T,)
     into ``body_states``, ``segment`` (T,), a running id that changes at every body state
     and every fall. ``falls`` counts the falls per body state, ``diverged`` the diverged
-    simulations (each reset like a fall, counted apart).
+    simulations (each reset like a fall, counted apart). ``robot`` names the plant
+    (:data:`dpmpbkit.robot.ROBOT_NAME`), ``control_period_s`` the period the samples are
+    apart and ``state_labels`` the layout of s; a model trained on the data records them.
     """
 
     s: np.ndarray
@@ -59,6 +61,9 @@ class Dataset:
     body_states: list[BodyState]
     falls: np.ndarray
     diverged: np.ndarray
+    robot: str
+    control_period_s: float
+    state_labels: tuple[str, ...]  # what each value of s is (z_x, z_y, f_..., l_...)
 
     @property
     def n_states(self) -> int:
@@ -111,11 +116,13 @@ class Dataset:
             segment=self.segment,
             falls=self.falls,
             diverged=self.diverged,
-            state_labels=np.array(STATE_LABELS),
+            state_labels=np.array(self.state_labels),
             spine_pitch_deg=np.array([b.spine_pitch_deg for b in self.body_states]),
             ankle_offset_deg=np.array([b.ankle_offset_deg for b in self.body_states]),
             elbow_pitch_deg=np.array([b.elbow_pitch_deg for b in self.body_states]),
             shoe=np.array([b.shoe for b in self.body_states]),
+            robot=np.array(self.robot),
+            control_period_s=np.array(self.control_period_s),
         )
         write_npz(path, arrays)
 
@@ -127,4 +134,9 @@ class Dataset:
             BodyState(float(sp), float(off), float(el), str(sh))
             for sp, off, el, sh in zip(z["spine_pitch_deg"], z["ankle_offset_deg"], z["elbow_pitch_deg"], z["shoe"])
         ]
-        return cls(z["s"], z["u"], z["state_index"], z["segment"], states, z["falls"], z["diverged"])
+        labels = tuple(str(x) for x in z["state_labels"])
+        if len(labels) != z["s"].shape[1]:
+            raise FileFormatError(f"{path}: not a dpmpbkit data file ({len(labels)} state labels for s of "
+                                  f"{z['s'].shape[1]} values)")
+        return cls(z["s"], z["u"], z["state_index"], z["segment"], states, z["falls"], z["diverged"], str(z["robot"]),
+                   float(z["control_period_s"]), labels)

@@ -35,10 +35,22 @@ STREAMS = {
 }
 
 
+WORD = 2 ** 32  # SeedSequence splits a larger integer into several 32-bit words
+
+
+def _words(seed: int, indices) -> None:
+    """ValueError unless the seed and every index is one 32-bit word: a larger one would be
+    split into two words, and the stream could equal another (2**32, key k equals 0, 1, k)."""
+    for what, value in (("seed", seed), *(("index", i) for i in indices)):
+        if not 0 <= int(value) < WORD:
+            raise ValueError(f"{what} {value}: must be in [0, 2**32) for seed streams to stay apart")
+
+
 def stream(seed: int, name: str, *indices: int) -> np.random.SeedSequence:
     """The seed sequence of stream ``name`` (a key of :data:`STREAMS`) for ``indices``."""
     if name not in STREAMS:
         raise KeyError(f"unknown seed stream {name!r}; known: {sorted(STREAMS)}")
+    _words(seed, indices)
     return np.random.SeedSequence([seed, STREAMS[name], *indices])
 
 
@@ -50,6 +62,7 @@ def stream_seed(seed: int, name: str, *indices: int) -> int:
 def collect_stream(seed: int, method_key: int, state: int) -> np.random.SeedSequence:
     """The seed sequence of body state ``state`` of a collection whose key is ``method_key``
     (see :func:`collection_key`)."""
+    _words(seed, (method_key, state))
     return np.random.SeedSequence([seed, method_key, state])
 
 

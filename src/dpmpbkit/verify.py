@@ -47,7 +47,7 @@ class Change:
             return math.inf
         if a == b:
             return 0.0
-        return abs(b - a) / max(abs(a), abs(b))
+        return abs(b - a) / abs(a) if a else math.inf  # of the committed value: a 10 % edit reads 10 %
 
 
 @dataclass
@@ -65,6 +65,14 @@ class Report:
 
     def ok(self, rtol: float) -> bool:
         return not self.beyond(rtol) and not self.verdicts_changed and not self.missing
+
+
+def _json(data: bytes, where: str):
+    """The JSON in ``data``, or a RuntimeError naming the file ``where`` and the place it breaks."""
+    try:
+        return json.loads(data)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RuntimeError(f"{where}: not a JSON metrics file ({exc})") from None
 
 
 def _git_show(rev: str, path: str, root: Path) -> bytes | None:
@@ -121,7 +129,7 @@ def verify(root: str | Path = ".", rev: str = "HEAD", wrong_pb_states_deg=()) ->
         report.files_compared += 1
         new = here.read_bytes()
         if path.endswith(".json"):
-            old_obj, new_obj = json.loads(old), json.loads(new)
+            old_obj, new_obj = _json(old, f"{path} at {rev}"), _json(new, str(here))
             compare_values(old_obj, new_obj, Path(path).name, report)
             if Path(path).stem in METRIC_FILES:
                 committed_metrics[Path(path).stem], now_metrics[Path(path).stem] = old_obj, new_obj

@@ -94,11 +94,11 @@ def test_a_truncated_model_file_and_a_foreign_one_are_named(work, tmp_path):
 
     from conftest import PARAMS as P
     from dpmpbkit.model import DPMPB, TrainedModel
-    from dpmpbkit.robot import BodyState
+    from dpmpbkit.robot import ROBOT_NAME, STATE_LABELS, BodyState
 
     model = DPMPB(26, 1, P.model)
     TrainedModel(model, "x", "proposed", True, np.zeros((1, P.model.n_pb)), [BodyState(0.0, 0.0, 0.0, "Hard-Bare")],
-                 0, P.train, {}).save(work / "good.pt")
+                 0, P.train, {}, ROBOT_NAME, P.robot.control_period_s, STATE_LABELS).save(work / "good.pt")
     data = (work / "good.pt").read_bytes()
     (work / "cut.pt").write_bytes(data[: len(data) // 2])
     torch.save({"weights": torch.zeros(3)}, work / "other.pt")

@@ -48,7 +48,7 @@ def test_push_with_the_dpmpb_controller_prints_metrics_from_the_saved_trajectori
                          "--trials", "2", "--steps", "3", "--force", "10", "--out", "rec.npz", "--quiet", cwd=tiny)
     assert code == 0, err
     result = json.loads(out)
-    assert result["controller"] == "dpmpb" and result["pb_source"] == "trained p of (0.0, 5.0)"
+    assert result["controller"] == "dpmpb" and result["pb_source"] == "trained p of spine +0°, offset +5°, Hard-Bare"
     again = push_metrics(PushRecord.load(tiny / "rec.npz"), TENSION)
     assert result["E_z"] == pytest.approx(again["E_z"]) and result["falls"] == again["falls"]
 
@@ -72,7 +72,7 @@ def test_bad_controller_arguments_are_clear_errors(tiny):
     code, _, err = run("push", "--controller", "pd", "--kp", "0.01", cwd=tiny)
     assert code == 2 and "--kd" in err
     code, _, err = run("push", "--controller", "dpmpb", "--model", "m.pt", "--pb-state", "5,5", cwd=tiny)
-    assert code == 2 and "not one of the trained states" in err
+    assert code == 2 and "is not a trained state of model" in err
     code, _, err = run("push", "--controller", "dpmpb", "--model", "missing.pt", "--pb-online", cwd=tiny)
     assert code == 2 and "does not exist" in err
     code, _, err = run("push", "--controller", "dpmpb", "--model", "m.pt", "--pb-state", "0,5", "--pb-prior", "0.1",

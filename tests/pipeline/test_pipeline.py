@@ -189,3 +189,54 @@ def test_the_summary_holds_the_headline_numbers(pipeline):
     assert set(summary) == {"collect_falls", "mse_1step", "E5_E_z_m", "E9_ratio_to_none", "E10_E_z_integral_ms", "claims"}
     assert set(summary["collect_falls"]) == set(PARAMS.collect.methods)
     assert summary["claims"]["measured"] >= 10 and 0 <= summary["claims"]["held"] <= summary["claims"]["measured"]
+
+
+def _outputs_digest(pipeline):
+    import hashlib
+
+    return {str(f.relative_to(pipeline)): hashlib.md5(f.read_bytes()).hexdigest()
+            for folder in ("data", "outputs", "metrics", "figures") for f in (pipeline / folder).rglob("*")
+            if f.is_file()}
+
+
+def test_a_bad_param_stops_make_repro_before_any_stage_with_every_output_in_place(pipeline):
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    params = pipeline / "params.yaml"
+    good = params.read_text()
+    before = _outputs_digest(pipeline)
+    data = yaml.safe_load(good)
+    data["push"]["force_n"] = -3
+    params.write_text(yaml.safe_dump(data))
+    try:
+        run = subprocess.run([sys.executable, "tools/repro.py"], cwd=pipeline, capture_output=True, text=True, env=env)
+    finally:
+        params.write_text(good)
+    assert run.returncode == 2 and "push.force_n: must be >= 0" in run.stderr and "nothing was run" in run.stderr
+    assert "start" not in run.stdout and _outputs_digest(pipeline) == before
+
+
+def test_a_failed_stage_gets_its_previous_outputs_back(pipeline):
+    """A stage that fails after DVC removed its outputs (its notebook raises) leaves them as
+    they were: cached ones from DVC's cache, git-tracked metrics from git."""
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(git + ["add", "-f", "metrics", "figures"], cwd=pipeline, check=True)
+    subprocess.run(git + ["commit", "-qm", "results"], cwd=pipeline, check=True)
+    notebook = pipeline / "notebooks" / "08_summary.ipynb"
+    good = notebook.read_text()
+    doc = json.loads(good)
+    doc["cells"].append({"cell_type": "code", "execution_count": None, "id": "broken", "metadata": {}, "outputs": [],
+                         "source": ["raise RuntimeError('broken on purpose')"]})
+    before = _outputs_digest(pipeline)
+    notebook.write_text(json.dumps(doc))
+    try:
+        run = subprocess.run([sys.executable, "tools/repro.py", "--jobs", "1"], cwd=pipeline, capture_output=True,
+                             text=True, env=env)
+    finally:
+        notebook.write_text(good)
+    assert run.returncode == 1 and "FAILED summary" in run.stdout, run.stdout[-3000:]
+    assert "put back the previous outputs of summary" in run.stdout, run.stdout[-3000:]
+    assert _outputs_digest(pipeline) == before
+    status = subprocess.run([sys.executable, "-m", "dvc", "status", "summary"], cwd=pipeline, capture_output=True,
+                            text=True, env=env)
+    assert "up to date" in status.stdout, status.stdout

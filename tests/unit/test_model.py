@@ -36,7 +36,7 @@ def synthetic(steps=200, seed=0, gains=GAINS):
     k = np.repeat(np.arange(len(gains)), steps)
     states = [BodyState(0.0, float(g), 0.0, "Hard-Bare") for g in gains]  # the gain stands in for the offset
     none = np.zeros(len(gains), dtype=np.int64)
-    return Dataset(s, u, k, k.copy(), states, none, none.copy())
+    return Dataset(s, u, k, k.copy(), states, none, none.copy(), "synthetic", 0.2, ("x", "half_x"))
 
 
 def train_params(**changes):
@@ -167,8 +167,8 @@ def test_compiled_online_update_equals_the_autograd_one(trained):
 
 def test_save_load_predicts_the_same(trained, tmp_path):
     data, tp, result = trained
-    TrainedModel(result.model, "synthetic", "proposed", True, result.pb, data.body_states, 0, tp,
-                 {"mse_1step": 0.1}).save(tmp_path / "m.pt")
+    TrainedModel.from_training(result.model, "synthetic", "proposed", True, result.pb, data, 0, tp,
+                               {"mse_1step": 0.1}).save(tmp_path / "m.pt")
     loaded = TrainedModel.load(tmp_path / "m.pt")
     model = loaded.model
     s = torch.as_tensor(data.s[None, :30], dtype=torch.float32)
@@ -180,7 +180,17 @@ def test_save_load_predicts_the_same(trained, tmp_path):
     assert torch.equal(a, b)
     assert np.allclose(loaded.pb, result.pb) and loaded.body_states == data.body_states
     assert loaded.train_params == tp and loaded.evaluation == {"mse_1step": 0.1}
-    assert np.array_equal(loaded.pb_of((0.0, GAINS[2])), result.pb[2])
+    assert np.array_equal(loaded.pb_of(BodyState(0.0, GAINS[2], 0.0, "Hard-Bare")), result.pb[2])
+    assert (loaded.robot, loaded.control_period_s, loaded.state_labels) == ("synthetic", 0.2, ("x", "half_x"))
+    with pytest.raises(ValueError, match="not a trained state"):  # another shoe, or another elbow, is not that state
+        loaded.pb_of(BodyState(0.0, GAINS[2], 0.0, "Soft-Pink"))
+    with pytest.raises(ValueError, match="not a trained state"):
+        loaded.pb_of(BodyState(0.0, GAINS[2], -60.0, "Hard-Bare"))
+    with pytest.raises(ValueError, match=r"trained on synthetic at a control period of 0.2 s \(5 Hz\); this run "
+                                         r"drives synthetic at 0.01 s \(100 Hz\)"):
+        TrainedModel.load(tmp_path / "m.pt", "synthetic", 0.01)
+    with pytest.raises(ValueError, match="trained on synthetic .* this run drives humanoid"):
+        TrainedModel.load(tmp_path / "m.pt", "humanoid", 0.2)
 
 
 def test_shapes_and_normalisation_round_trip():

@@ -9,14 +9,14 @@ the code converts to SI at the point of use.
 """
 
 from .designs import design_settings
-from .loading import load_params, params_from_dict, read_params_dict
+from .loading import load_params, params_from_dict, read_params_dict, replace_checked
 from .rates import RateSetting, rate_online, rate_setting
 from .sections import (COLLECTION_METHODS, CollectParams, ConfigError, ControlParams, ControlRateParams, DesignParams, DrawnStatesParams,
                        GeneralisationParams, ModelParams, NoiseParams, OnlineParams, Params, PushParams, RenderParams,
                        RobotParams,
                        ShoeExperimentParams, ShoeParams, TrainParams, TrainRunParams)
 
-__all__ = ["load_params", "params_from_dict", "read_params_dict", "ConfigError", "COLLECTION_METHODS", "Params", "RobotParams",
+__all__ = ["load_params", "params_from_dict", "read_params_dict", "replace_checked", "ConfigError", "COLLECTION_METHODS", "Params", "RobotParams",
            "NoiseParams", "ShoeParams", "CollectParams", "ModelParams", "TrainParams", "TrainRunParams",
            "OnlineParams", "ControlParams", "PushParams", "ShoeExperimentParams", "DrawnStatesParams", "DesignParams",
            "GeneralisationParams", "RenderParams", "ControlRateParams", "RateSetting", "rate_online", "rate_setting",

@@ -15,6 +15,15 @@ from .sections import ConfigError, Params
 PACKAGED_PARAMS = Path(__file__).resolve().parents[1] / "params.yaml"
 
 
+class ParamsFileError(ConfigError):
+    """A ConfigError of the file ``path``: its text is ``<path>: <key>: <problem>``; ``key_error``
+    is ``<key>: <problem>`` alone."""
+
+    def __init__(self, path, key_error: str):
+        super().__init__(f"{path}: {key_error}")
+        self.path, self.key_error = str(path), key_error
+
+
 def _convert(value, tp, key: str):
     """Turn a YAML value into type ``tp``, or raise ConfigError naming ``key``."""
     origin = typing.get_origin(tp)
@@ -63,7 +72,8 @@ def _build(cls, data: dict, prefix: str = ""):
     for k in data:
         if k not in names:
             where = f"{prefix}.{k}" if prefix else str(k)
-            raise ConfigError(f"{where}: unknown key (known here: {', '.join(sorted(names))})")
+            raise ConfigError(f"{where}: unknown key (known here: {', '.join(sorted(names))})"
+                              + ("" if isinstance(k, str) else f"; a key must be a name, not a {type(k).__name__}"))
     missing = [f.name for f in dataclasses.fields(cls) if f.name not in data]
     if missing:
         where = f"{prefix}." if prefix else ""
@@ -75,6 +85,22 @@ def _build(cls, data: dict, prefix: str = ""):
         if prefix and not str(exc).startswith(prefix):
             raise ConfigError(f"{prefix}.{exc}") from None
         raise
+
+
+def replace_checked(section, prefix: str, **values):
+    """``dataclasses.replace(section, **values)`` under the rules of params.yaml: each value
+    meets its key's type rule (a number, finite, ...) and the section's own checks, else a
+    ConfigError naming ``<prefix>.<key>`` (e.g. ``push.force_n: must be >= 0``)."""
+    hints = typing.get_type_hints(type(section))
+    names = {f.name for f in dataclasses.fields(section)}
+    for key in values:
+        if key not in names:
+            raise ConfigError(f"{prefix}.{key}: unknown key (known here: {', '.join(sorted(names))})")
+    converted = {k: _convert(v, hints[k], f"{prefix}.{k}") for k, v in values.items()}
+    try:
+        return dataclasses.replace(section, **converted)
+    except ConfigError as exc:
+        raise ConfigError(f"{prefix}.{exc}") from None
 
 
 def params_from_dict(data: dict) -> Params:
@@ -97,7 +123,10 @@ def load_params(path: str | Path = "params.yaml", overrides: dict[str, object] |
             node = node.setdefault(name, {}) if isinstance(node, dict) else node
         if isinstance(node, dict):
             node[leaf] = value
-    return params_from_dict(data)
+    try:
+        return params_from_dict(data)
+    except ConfigError as exc:
+        raise ParamsFileError(path, str(exc)) from None
 
 
 def read_params_dict(path: str | Path = "params.yaml") -> dict:

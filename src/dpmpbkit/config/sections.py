@@ -270,7 +270,7 @@ class Params:
     render: RenderParams
 
     def __post_init__(self):
-        _check(self.seed >= 0, "seed", "must be >= 0")
+        _check(0 <= self.seed < 2 ** 32, "seed", "must be in [0, 2**32) (one 32-bit word of every seed stream)")
         for run, spec in self.train_runs.items():
             _check(spec.data in (*self.collect.methods, "shoes", "drawn"), f"train_runs.{run}.data",
                    f"{spec.data!r} is not a collection method of collect.methods, shoes nor drawn")

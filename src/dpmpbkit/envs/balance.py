@@ -12,17 +12,35 @@ agent chooses theta_ref every control period for ``push.steps`` steps.
   robot stands; a fall ends the episode (``terminated``) and costs the ZMP bound for every
   step left, as E_z counts it;
 * info: ``E_z`` so far (m), ``z_ref`` (m), ``fell``, ``body_state``, ``step``.
+
+Edges: ``step`` after the episode ended (terminated or truncated) raises RuntimeError until
+the next ``reset``; an action must have the action space's shape (1,), a numeric dtype and
+a finite value, else ValueError; reset options meet the rules of the params.yaml keys (and
+so of the command line's flags) they stand for, and ``push_phase_s`` must lie within the
+episode, else ValueError naming the option.
 """
 
 from __future__ import annotations
+
+import math
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
 from ..analysis.metrics import ZMP_BOUND_M
-from ..config import Params, load_params
-from ..robot import N_MUSCLES, N_ZMP, ZMP, BodyState, Humanoid, check_body_state
+from ..config import ConfigError, Params, load_params, replace_checked
+from ..robot import N_MUSCLES, N_ZMP, ZMP, BodyState, Humanoid, check_body_state, check_link
+
+# reset option -> the params.yaml key whose rule it meets
+PUSH_OPTIONS = {"force_n": "force_n", "duration_s": "duration_s", "link": "link"}
+ANGLE_OPTIONS = ("spine_deg", "offset_deg", "elbow_deg")
+
+
+def _number(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not math.isfinite(value):
+        raise ValueError(f"reset option {name} {value!r}: must be a finite number")
+    return float(value)
 
 
 class BalanceEnv(gym.Env):
@@ -66,11 +84,8 @@ class BalanceEnv(gym.Env):
         if unknown:
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: {sorted(o)}")
         o.update(options or {})
-        check_body_state(o["spine_deg"], o["offset_deg"], o["elbow_deg"])
-        if o["shoe"] not in self.params.shoes:
-            raise ValueError(f"shoe {o['shoe']!r} is not one of {sorted(self.params.shoes)}")
-        self.body = BodyState(float(o["spine_deg"]), float(o["offset_deg"]), float(o["elbow_deg"]), o["shoe"])
-        push = self.params.push
+        push = self._checked(o)
+        self.body = BodyState(o["spine_deg"], o["offset_deg"], o["elbow_deg"], o["shoe"])
         self.humanoid = Humanoid(self.params.robot, self.params.shoes, self.body,
                                  seed=int(self.np_random.integers(2 ** 31)))
         if self._camera is not None:
@@ -85,9 +100,35 @@ class BalanceEnv(gym.Env):
         phase = o["push_phase_s"]
         if phase is None:
             phase = float(self.np_random.uniform(0.0, push.max_push_delay_s))
-        self.humanoid.schedule_push(float(o["force_n"]), float(o["duration_s"]), (1.0, 0.0, 0.0), phase, o["link"])
-        self.t, self.e_z, self.fell = 0, 0.0, False
+        self.humanoid.schedule_push(push.force_n, push.duration_s, (1.0, 0.0, 0.0), phase, push.link)
+        self.t, self.e_z, self.fell, self.ended = 0, 0.0, False, False
         return self._observation(obs), self._info()
+
+    def _checked(self, o: dict):
+        """The options ``o`` checked in place (angles and phase as floats); returns the push
+        params they give. The push options meet the rules of their params.yaml keys."""
+        for name in ANGLE_OPTIONS:
+            o[name] = _number(name, o[name])
+        check_body_state(o["spine_deg"], o["offset_deg"], o["elbow_deg"])
+        if o["shoe"] not in self.params.shoes:
+            raise ValueError(f"reset option shoe {o['shoe']!r}: not one of {sorted(self.params.shoes)}")
+        try:
+            push = replace_checked(self.params.push, "push", **{key: o[name] for name, key in PUSH_OPTIONS.items()})
+            check_link(push.link)
+        except (ConfigError, ValueError) as exc:
+            text = str(exc)
+            for name, key in PUSH_OPTIONS.items():
+                if text.startswith(f"push.{key}:") or text.startswith(f"{key} "):
+                    rule = text.split(":", 1)[1].strip()
+                    raise ValueError(f"reset option {name} {o[name]!r}: {rule} (the rule of push.{key})") from None
+            raise ValueError(f"reset options: {text}") from None
+        if o["push_phase_s"] is not None:
+            o["push_phase_s"] = phase = _number("push_phase_s", o["push_phase_s"])
+            episode_s = push.steps * self.params.robot.control_period_s
+            if not 0.0 <= phase < episode_s:
+                raise ValueError(f"reset option push_phase_s {phase:g}: must be in [0, {episode_s:g}) s, within the "
+                                 f"episode's {push.steps} control steps (else the push never comes)")
+        return push
 
     def _observation(self, obs) -> np.ndarray:
         space = self.observation_space
@@ -96,8 +137,15 @@ class BalanceEnv(gym.Env):
     def step(self, action):
         if self.humanoid is None:
             raise RuntimeError("call reset() before step()")
-        u = float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], self.action_space.low[0],
-                          self.action_space.high[0]))
+        if self.ended:
+            raise RuntimeError("the episode has ended (terminated or truncated): call reset() before step()")
+        a = np.asarray(action)
+        if a.shape != self.action_space.shape or a.dtype.kind not in "fiu":
+            raise ValueError(f"action {action!r}: must be an array of shape {self.action_space.shape} of numbers "
+                             f"(got shape {a.shape}, dtype {a.dtype})")
+        if not np.isfinite(a).all():
+            raise ValueError(f"action {action!r}: must be finite")
+        u = float(np.clip(a.astype(np.float64)[0], self.action_space.low[0], self.action_space.high[0]))
         obs = self.humanoid.step(u)
         self.t += 1
         steps = self.params.push.steps
@@ -108,6 +156,7 @@ class BalanceEnv(gym.Env):
             cost = abs(float(obs[0]) - float(self.z_ref[0]))
         self.e_z += cost
         truncated = not self.fell and self.t >= steps
+        self.ended = self.fell or truncated
         return self._observation(obs), -cost, self.fell, truncated, self._info()
 
     def _info(self) -> dict:

@@ -13,7 +13,7 @@ import numpy as np
 from ..config import CollectParams, RobotParams, ShoeParams
 from ..control import make_policy
 from ..data import Dataset
-from ..robot import N_STATE, BodyState, Humanoid
+from ..robot import N_STATE, ROBOT_NAME, STATE_LABELS, BodyState, Humanoid
 from ..seeding import child_seeds, collect_stream
 from .driver import drive
 
@@ -54,4 +54,5 @@ def collect(method: str, body_states: list[BodyState], robot: RobotParams, shoes
 
         drive(humanoid, humanoid.reset(), steps, lambda obs, policy=policy: policy.next(), on_sample, on_fall)
     bar.close()
-    return Dataset(s, u, state_index, segment, list(body_states), falls, diverged)
+    return Dataset(s, u, state_index, segment, list(body_states), falls, diverged, ROBOT_NAME, robot.control_period_s,
+                   STATE_LABELS)

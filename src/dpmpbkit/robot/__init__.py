@@ -4,10 +4,10 @@ config."""
 
 from .body_state import (BodyState, check_body_state, drawn_body_states, nearest_state_index, shoe_body_state, shoe_state_name, shoe_state_names, sim_body_states)
 from .humanoid import Humanoid, RobotFellError
-from .layout import (LENGTH, N_CONTROL, N_MUSCLES, N_STATE, N_ZMP, STATE_LABELS, STATE_LAYOUT, TENSION, ZMP,
-                     StateLayout)
-from .mjcf import LINKS, PAD_X, build_mjcf
+from .layout import (LENGTH, N_CONTROL, N_MUSCLES, N_STATE, N_ZMP, ROBOT_NAME, STATE_LABELS, STATE_LAYOUT, TENSION,
+                     ZMP, StateLayout)
+from .mjcf import LINKS, PAD_X, build_mjcf, check_link
 
-__all__ = ["BodyState", "Humanoid", "RobotFellError", "StateLayout", "STATE_LAYOUT", "STATE_LABELS", "N_STATE",
-           "N_CONTROL", "N_MUSCLES", "N_ZMP", "ZMP", "TENSION", "LENGTH", "PAD_X", "LINKS", "build_mjcf", "sim_body_states", "check_body_state", "drawn_body_states", "nearest_state_index",
+__all__ = ["BodyState", "Humanoid", "RobotFellError", "StateLayout", "STATE_LAYOUT", "ROBOT_NAME", "STATE_LABELS", "N_STATE",
+           "N_CONTROL", "N_MUSCLES", "N_ZMP", "ZMP", "TENSION", "LENGTH", "PAD_X", "LINKS", "build_mjcf", "check_link", "sim_body_states", "check_body_state", "drawn_body_states", "nearest_state_index",
            "shoe_body_state", "shoe_state_name", "shoe_state_names"]

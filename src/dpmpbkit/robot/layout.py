@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from .mjcf import MUSCLE_NAMES
 
+ROBOT_NAME = "humanoid"  # this plant's name in data and model files (a model drives only the robot it learned)
 N_ZMP = 2
 N_MUSCLES = len(MUSCLE_NAMES)
 N_STATE = N_ZMP + 2 * N_MUSCLES  # s = (z, f, l), 26 values

@@ -38,6 +38,14 @@ SIDES = ("l", "r")
 # the links (bodies) of the robot, any of which a push can act on
 LINKS = ("pelvis", "leg_l", "foot_l", "leg_r", "foot_r", "torso", "chest", "upper_arm_l", "forearm_l", "upper_arm_r",
          "forearm_r")
+
+
+def check_link(link: str) -> None:
+    """ValueError unless ``link`` is a link of the robot that a push can act on."""
+    if link not in LINKS:
+        raise ValueError(f"link {link}: no such link (the robot's links are {', '.join(LINKS)})")
+
+
 MUSCLE_NAMES = tuple(f"muscle_{side}{i}" for side in SIDES for i in range(len(MUSCLE_ANGLES_DEG)))
 LOAD_CELL_NAMES = tuple(
     f"load_cell_{side}{i}" for side in SIDES for i in range(len(PAD_X) * len(PAD_Y))

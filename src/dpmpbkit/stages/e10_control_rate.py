@@ -31,7 +31,7 @@ from ..io import read_json, write_json
 from ..loops import online_end_points, push_test, tune_pd
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import rate_model_run, rate_name
-from ..robot import TENSION, BodyState
+from ..robot import ROBOT_NAME, TENSION, BodyState
 from ..seeding import stream_seed
 
 
@@ -95,8 +95,8 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
         else:
             tuned = tune_pd(setting.robot, shoes, setting.push, body, stream_seed(seed, "rate_pd_tuning", index),
                             progress=False)
-        trained = TrainedModel.load(path)
-        pb = trained.pb_of(push.body_state_deg)
+        trained = TrainedModel.load(path, ROBOT_NAME, period)
+        pb = trained.pb_of(body)
         controllers = {"none": HoldController, "pd_tuned": lambda: PDController(tuned["kp"], tuned["kd"], period)}
         horizons = {"dpmpb": control.n_step}  # the paper's N_step, and the long horizon where it differs
         if setting.long_horizon_steps != control.n_step:
@@ -121,13 +121,13 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
             n_stand = int(round(standing_s / MEASURE_PERIOD_S))
             traces[name][run_name] = first[n_stand:] - first[:n_stand].mean()
         row["online"] = online_check(trained, setting, rate_online(index, online, rate), shoes, body,
-                                     push.body_state_deg, seed, index, rate.online_repeats)
+                                     seed, index, rate.online_repeats)
         rates[name] = row
     return ControlRateResult(rates, traces, summarise(rates))
 
 
 def online_check(trained, setting: RateSetting, online: OnlineParams, shoes: dict[str, ShoeParams], body: BodyState,
-                 state_deg, seed: int, index: int, repeats: int) -> dict:
+                 seed: int, index: int, repeats: int) -> dict:
     """Online adaptation at one rate (``online`` from :func:`~dpmpbkit.config.rate_online`),
     ``repeats`` times from p = 0 in ``body`` with the collection's commands at that rate: how
     far the end p lies from the state's trained p, beside the RMS distance of the trained PBs
@@ -135,7 +135,7 @@ def online_check(trained, setting: RateSetting, online: OnlineParams, shoes: dic
     seeds = [stream_seed(seed, "rate_online", index, r) for r in range(repeats)]
     ends, falls = online_end_points(lambda: OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online),
                                     body, seeds, online.control_steps, setting.robot, shoes, setting.collect)
-    distances = [float(np.linalg.norm(end - trained.pb_of(state_deg))) for end in ends]
+    distances = [float(np.linalg.norm(end - trained.pb_of(body))) for end in ends]
     scale = float(np.sqrt(np.mean(np.sum((trained.pb - trained.pb.mean(axis=0)) ** 2, axis=1))))
     return {"buffer_samples": online.n_max, "buffer_s": online.n_max * setting.period_s, "updates": online.online_steps,
             "pb_distance_mean": float(np.mean(distances)), "pb_distance_max": float(np.max(distances)),

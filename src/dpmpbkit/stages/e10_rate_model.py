@@ -49,8 +49,8 @@ def run(index: int, seed: int, robot: RobotParams, shoes: dict[str, ShoeParams],
     seconds = time.perf_counter() - t0
     held = data.split(setting.train.holdout_fraction, setting.train.holdout_block)
     evaluation = evaluate(result.model, result.pb, data, held, setting.train.rollout_steps_eval)
-    trained = TrainedModel(result.model, rate_model_run(setting.period_s), "proposed", True, result.pb,
-                           data.body_states, seed, setting.train, evaluation)
+    trained = TrainedModel.from_training(result.model, rate_model_run(setting.period_s), "proposed", True, result.pb,
+                                         data, seed, setting.train, evaluation)
     return RateModelResult(trained, int(data.falls.sum()), result.curve, seconds, setting)
 
 

@@ -38,8 +38,8 @@ def run(run_name: str, train_runs: dict[str, TrainRunParams], seed: int, model_p
     train_seconds = time.perf_counter() - t0
     held = dataset.split(train_params.holdout_fraction, train_params.holdout_block)
     evaluation = evaluate(result.model, result.pb, dataset, held, train_params.rollout_steps_eval)
-    trained = TrainedModel(result.model, run_name, spec.method, spec.learn_pb, result.pb, dataset.body_states, seed,
-                           train_params, evaluation)
+    trained = TrainedModel.from_training(result.model, run_name, spec.method, spec.learn_pb, result.pb, dataset, seed,
+                                         train_params, evaluation)
     return TrainStageResult(trained, result.curve, train_seconds)
 
 

@@ -14,7 +14,7 @@ from ..io import write_json, write_npz
 from ..loops import adapt_online
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import state_key
-from ..robot import BodyState
+from ..robot import ROBOT_NAME, BodyState
 from ..seeding import stream_seed
 
 
@@ -38,7 +38,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     for method, (spine, offset) in tqdm([(m, t) for m in collect.methods for t in tests], desc="online",
                                         disable=not progress):
         if method not in loaded:
-            loaded[method] = TrainedModel.load(Path(model_dir) / f"{method}.pt")
+            loaded[method] = TrainedModel.load(Path(model_dir) / f"{method}.pt", ROBOT_NAME, robot.control_period_s)
         trained = loaded[method]
         pb, grid = trained.pb, trained.grid
         maps[method] = (pb, grid)

@@ -21,7 +21,7 @@ from ..io import write_json
 from ..loops import PushRecord, adapt_online, push_test, tune_pd
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import cost_variant_run, push_run_groups, wrong_pb_run
-from ..robot import TENSION, BodyState
+from ..robot import ROBOT_NAME, TENSION, BodyState
 from ..seeding import stream_seed
 
 
@@ -49,12 +49,13 @@ def controllers(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], col
     runs["pd_tuned"] = (f"tuned PD (ours): $K_P$ = {tuned['kp']:g} rad/m, $K_D$ = {tuned['kd']:g} rad s/m",
                         lambda: PDController(tuned["kp"], tuned["kd"], period))
     derived = {"pd_tuned": tuned, "wrong_pb": {}}
-    trained = {m: TrainedModel.load(Path(model_dir) / f"{m}.pt") for m in {*collect.methods, "proposed"}}
+    trained = {m: TrainedModel.load(Path(model_dir) / f"{m}.pt", ROBOT_NAME, period)
+               for m in {*collect.methods, "proposed"}}
     for method in collect.methods:
         t = trained[method]
         runs[method] = (f"{method.capitalize()} model, trained p of ({push.body_state_deg[0]:g}°, "
                         f"{push.body_state_deg[1]:g}°)",
-                        dpmpb_controller_factory(t.model, t.pb_of(push.body_state_deg), control))
+                        dpmpb_controller_factory(t.model, t.pb_of(body), control))
     proposed = trained["proposed"]
     for i, (spine, offset) in enumerate(push.wrong_pb_states_deg):
         wrong_body = BodyState(spine, offset, 0.0, collect.shoe)
@@ -65,7 +66,7 @@ def controllers(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], col
         derived["wrong_pb"][name] = path[-1].tolist()
         runs[name] = (f"Proposed model, wrong p: online p of ({spine:g}°, {offset:g}°)",
                       dpmpb_controller_factory(proposed.model, path[-1], control))
-    p0 = proposed.pb_of(push.body_state_deg)
+    p0 = proposed.pb_of(body)
     for c_f, c_u in push.cost_variants:
         variant = dataclasses.replace(control, c_f=c_f, c_u=c_u)
         runs[cost_variant_run(c_f, c_u)] = (f"Proposed, loss weights $C_f$ = {c_f:g}, $C_l$ = {variant.c_l:g}, "

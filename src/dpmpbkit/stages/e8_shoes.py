@@ -17,7 +17,7 @@ from ..io import write_json
 from ..loops import PushRecord, adapt_online, push_test
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import shoe_state_key
-from ..robot import TENSION, shoe_body_state, shoe_state_name
+from ..robot import ROBOT_NAME, TENSION, shoe_body_state, shoe_state_name
 from ..seeding import stream_seed
 
 
@@ -41,7 +41,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
 
     torch.set_num_threads(1)
     e = shoe_experiment
-    trained = TrainedModel.load(model_path)
+    trained = TrainedModel.load(model_path, ROBOT_NAME, robot.control_period_s)
     model, pb = trained.model, trained.pb
     names = [shoe_state_name(e, b) for b in trained.body_states]
     shoe_of = [n.split("/")[0] for n in names]

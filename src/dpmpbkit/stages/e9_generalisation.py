@@ -29,7 +29,7 @@ from ..control import (GradientBalanceController, HoldController, PDController, 
 from ..io import read_json, write_json
 from ..loops import online_end_points, push_test
 from ..model import TrainedModel, trained_online_adapter
-from ..robot import STATE_LAYOUT, TENSION, BodyState, Humanoid, nearest_state_index
+from ..robot import ROBOT_NAME, STATE_LAYOUT, TENSION, BodyState, Humanoid, nearest_state_index
 from ..seeding import stream_seed
 
 _CONTEXT: dict = {}  # what every body state's job needs (set before the worker processes fork)
@@ -207,7 +207,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     g = generalisation
     tuned = read_json(control_setup_path)["pd_tuned"]
     runs = dict.fromkeys(r for d in g.designs.values() for r in d.runs)  # in the order of the designs
-    models = {run: TrainedModel.load(Path(model_dir) / f"{run}.pt") for run in runs}
+    models = {run: TrainedModel.load(Path(model_dir) / f"{run}.pt", ROBOT_NAME, robot.control_period_s) for run in runs}
     for d in g.designs.values():
         for member in d.members:
             if not np.array_equal(models[member].grid, models[d.run].grid):

@@ -12,7 +12,7 @@ from ..control import HoldController, dpmpb_controller_factory
 from ..io import write_bytes
 from ..loops.render import PushClip, film_push
 from ..model import TrainedModel
-from ..robot import BodyState
+from ..robot import ROBOT_NAME, BodyState
 from ..seeding import stream_seed
 
 LABELS = {"none": "None (theta_ref held at 0)", "dpmpb": "DPMPB (Proposed model, trained p)"}
@@ -32,10 +32,10 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     import torch
 
     torch.set_num_threads(1)
-    trained = TrainedModel.load(model_path)
+    trained = TrainedModel.load(model_path, ROBOT_NAME, robot.control_period_s)
     body = BodyState(push.body_state_deg[0], push.body_state_deg[1], 0.0, collect.shoe)
     factories = {"none": HoldController,
-                 "dpmpb": dpmpb_controller_factory(trained.model, trained.pb_of(push.body_state_deg), control)}
+                 "dpmpb": dpmpb_controller_factory(trained.model, trained.pb_of(body), control)}
     trial_seed = stream_seed(seed, "push_trials")
     clips = {name: film_push(robot, shoes, push, render, body, factory, push.force_n, push.steps, trial_seed)
              for name, factory in factories.items()}
