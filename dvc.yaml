@@ -24,6 +24,7 @@ plots:
   - figures/act_pb.png
   - figures/act_control.png
   - figures/sim_generalisation.png
+  - figures/sim_generalisation_nearest.png
   - figures/sim_generalisation_bias.png
   - figures/sim_control_rate.png
 
@@ -422,6 +423,8 @@ stages:
           cache: false
       - figures/sim_generalisation.png:
           cache: false
+      - figures/sim_generalisation_nearest.png:
+          cache: false
       - figures/sim_generalisation_bias.png:
           cache: false
     metrics:
@@ -552,6 +555,44 @@ stages:
       - outputs/notebooks/08_summary.ipynb
     metrics:
       - metrics/summary.json:
+          cache: false
+
+  report:                             # docs/report.md: the template with every number read from the metric files
+    cmd: ${nb} notebooks/12_report.ipynb outputs/notebooks/12_report.ipynb
+    deps:
+      - notebooks/12_report.ipynb
+      - tools/run_notebook.py
+      - docs/report.template.md
+      - params.yaml                   # the template may cite any constant
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/claims.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/report.py
+      - src/dpmpbkit/config
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/names.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/report.py
+      - metrics/collect.json
+      - metrics/train.json
+      - metrics/pb.json
+      - metrics/online.json
+      - metrics/control.json
+      - metrics/control_setup.json
+      - metrics/shoes.json
+      - metrics/generalisation.json
+      - metrics/control_rate.json
+      - metrics/claims.md
+      - metrics/seeds
+      - metrics/bench.json
+      - metrics/pipeline_times.json
+    outs:
+      - outputs/notebooks/12_report.ipynb
+      - docs/report.md:
           cache: false
 
   render:                             # ours: clips of E5's first trial, None and DPMPB

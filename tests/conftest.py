@@ -1,4 +1,6 @@
+import json
 import os
+import time
 from pathlib import Path
 
 import pytest
@@ -16,6 +18,18 @@ def load_project_params():
 
 
 PARAMS = load_project_params()
+_STARTED = time.monotonic()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """A whole, passing run of the suite leaves its wall time in .dvc/tmp/test_seconds.json
+    (``tools/repro.py --record`` copies it into metrics/pipeline_times.json, the README's figure)."""
+    whole = not session.config.args or [Path(a).resolve() for a in session.config.args] == [ROOT / "tests"]
+    if hasattr(session.config, "workerinput") or exitstatus != 0 or not whole or not (ROOT / ".dvc").is_dir():
+        return
+    (ROOT / ".dvc" / "tmp").mkdir(exist_ok=True)
+    (ROOT / ".dvc" / "tmp" / "test_seconds.json").write_text(
+        json.dumps({"test_s": round(time.monotonic() - _STARTED, 1), "tests": session.testscollected}) + "\n")
 
 
 @pytest.fixture(scope="session")

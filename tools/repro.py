@@ -11,7 +11,9 @@ A last plain `dvc repro` checks that nothing is out of date.
 
 Each stage's output goes to .dvc/tmp/repro/<stage>.log (shown when it fails); the wall
 time of each stage is kept in .dvc/tmp/repro/seconds.json and orders the next run (the
-seconds below when none is kept). --jobs 1 runs the stages one at a time.
+seconds below when none is kept). --jobs 1 runs the stages one at a time. --record: after
+a run of every stage, their wall times, the run's and the CPU go into
+metrics/pipeline_times.json (committed; the report's Performance table reads it).
 
 Before any stage runs, params.yaml is checked (`python -m dpmpbkit check-params`) and every
 source notebook is read: a bad value stops here, with one line and status 2, while every
@@ -165,7 +167,10 @@ def schedule(waiting: list[str], needs: dict[str, set[str]], done: set[str], job
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2, help="cores to use (1: one stage at a time)")
-    jobs = parser.parse_args().jobs
+    parser.add_argument("--record", action="store_true",
+                        help="after a run of every stage, write their times into metrics/pipeline_times.json")
+    args = parser.parse_args()
+    jobs = args.jobs
     if jobs < 1:
         print(f"repro.py: --jobs must be >= 1, got {jobs}", file=sys.stderr)
         return 2
@@ -195,8 +200,31 @@ def main() -> int:
     if failed:
         print(f"dvc repro failed at {', '.join(failed)}; not started: {', '.join(waiting) or 'none'}", file=sys.stderr)
         return 1
-    print(f"all stages done in {(time.monotonic() - t0) / 60:.1f} min; checking that nothing is out of date", flush=True)
+    wall = time.monotonic() - t0
+    print(f"all stages done in {wall / 60:.1f} min; checking that nothing is out of date", flush=True)
+    if args.record:
+        record_times(todo, nodes, seconds, wall, jobs)
     return subprocess.run(["dvc", "repro"]).returncode
+
+
+def record_times(todo: set[str], nodes: list[str], seconds: dict[str, float], wall: float, jobs: int) -> None:
+    """metrics/pipeline_times.json from a run of every stage (else nothing is recorded)."""
+    if todo != set(nodes):
+        print(f"--record: {len(todo)} of {len(nodes)} stages ran; times are recorded only for a run of all of them "
+              "(dvc repro -f, or a fresh clone)", flush=True)
+        return
+    from dpmpbkit.io import write_block, write_json
+    from dpmpbkit.machine import cpu_model
+    from dpmpbkit.stages.report import run_times_text
+
+    record = {"cpu": cpu_model(), "jobs": jobs, "wall_s": round(wall, 1),
+              "stages_s": {n: seconds[n] for n in sorted(nodes)}}
+    tests = LOGS.parent / "test_seconds.json"  # pytest's last whole run (tests/conftest.py)
+    if tests.exists():
+        record.update({k: v for k, v in json.loads(tests.read_text()).items() if k in ("test_s", "tests")})
+    write_json("metrics/pipeline_times.json", record)
+    write_block("README.md", "run-times", run_times_text(Path("metrics")))
+    print("stage times recorded in metrics/pipeline_times.json and README.md", flush=True)
 
 
 if __name__ == "__main__":

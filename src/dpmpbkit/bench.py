@@ -239,8 +239,10 @@ def main(parts: list[str] | None = None) -> int:
                   f"first call {r['reference_warmup_s']:.2f} s")
             print(f"  speed-up                {r['speedup']:8.1f} x")
             print(f"  online PB update        {r['online_update_ms_median']:8.2f} ms median")
+            from .machine import cpu_model
+
             old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
-            write_json("metrics/bench.json", {**{k: r[k] for k in BENCH_JSON_KEYS},
+            write_json("metrics/bench.json", {**{k: r[k] for k in BENCH_JSON_KEYS}, "cpu": cpu_model(),
                                               **({"rates": old["rates"]} if "rates" in old else {})})
         elif part == "ensemble":
             r = bench_ensemble(params)

@@ -47,6 +47,30 @@ def write_text(path: str | Path, text: str) -> None:
     _write_atomically(path, lambda fh: fh.write(text))
 
 
+def block_markers(name: str) -> tuple[str, str]:
+    """The lines that open and close a generated block ``name`` inside a hand-written file."""
+    return f"<!-- {name}:begin (generated; do not edit) -->", f"<!-- {name}:end -->"
+
+
+def read_block(text: str, name: str) -> str | None:
+    """The content of block ``name`` in ``text`` (None if it has none)."""
+    begin, end = block_markers(name)
+    if begin not in text or end not in text:
+        return None
+    return text.split(begin, 1)[1].split(end, 1)[0].strip("\n")
+
+
+def write_block(path: str | Path, name: str, content: str) -> bool:
+    """Replace the content of block ``name`` in the file ``path`` (atomically); False if it has none."""
+    text = Path(path).read_text()
+    begin, end = block_markers(name)
+    if read_block(text, name) is None:
+        return False
+    head, rest = text.split(begin, 1)
+    write_text(path, f"{head}{begin}\n{content.strip()}\n{end}{rest.split(end, 1)[1]}")
+    return True
+
+
 def write_json(path: str | Path, obj) -> None:
     """Write ``obj`` as indented JSON to ``path`` atomically."""
 
@@ -146,7 +170,11 @@ def read_torch(path: str | Path, what: str, stage: str):
         raise FileFormatError(f"{path}: not a dpmpbkit {what} ({_first_line(exc)})") from None
 
 
-def write_figure(path: str | Path, fig, dpi: int = 120) -> None:
+FIGURE_DPI = 150  # every figure: at most PAGE_WIDTH_IN wide (a page's text width) at this resolution
+PAGE_WIDTH_IN = 7.0
+
+
+def write_figure(path: str | Path, fig, dpi: int = FIGURE_DPI) -> None:
     """Save a matplotlib figure as PNG atomically, without metadata that changes from run to run."""
     _write_atomically(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi, metadata={"Software": None}),
                       binary=True)

@@ -17,11 +17,11 @@ import sys
 import time
 from pathlib import Path
 
-from .analysis.claims import evaluate_claims, render_markdown, render_per_seed
-from .io import write_json, write_text
-from .stages.summary import METRIC_FILES, read_metric_files
+from .analysis.claims import (METRIC_FILES, evaluate_claims, read_metric_files, render_markdown, render_per_seed,
+                              render_verdicts)
+from .io import block_markers, write_block, write_json, write_text
 
-BEGIN, END = "<!-- claims:begin -->", "<!-- claims:end -->"
+BEGIN, END = block_markers("claims")
 SEEDS_DIR = Path("metrics/seeds")
 
 
@@ -125,9 +125,6 @@ def write_claims(runs: dict[int, dict], wrong_pb_states_deg, table_path: str | P
         text += "\n" + render_per_seed([runs[s] for s in seeds], seeds, wrong_pb_states_deg)
     write_text(table_path, text)
     if readme is not None and Path(readme).exists():
-        body = Path(readme).read_text()
-        if BEGIN in body and END in body:
-            head, rest = body.split(BEGIN, 1)
-            _, tail = rest.split(END, 1)
-            write_text(readme, f"{head}{BEGIN}\n{text}{END}{tail}")
+        write_block(readme, "claims", render_verdicts(evaluate_claims([runs[s] for s in seeds], wrong_pb_states_deg),
+                                                      seeds))
     return text

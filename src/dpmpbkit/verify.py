@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .analysis.claims import evaluate_claims
-from .stages.summary import METRIC_FILES
+from .analysis.claims import METRIC_FILES
 
 # What a rerun on another CPU moved (measured: the same commit's outputs from two CPUs, README
 # "Reproducing the results"): 1508 of 5003 values, half by < 1e-5 relative, 99 % by < 2e-3;

@@ -52,7 +52,8 @@ def test_a_figure_module_is_a_dep_of_the_stages_that_draw_with_it_only():
     assert owners[analysis + "plotting_generalisation.py"] == {"generalisation"}
     assert owners[analysis + "plotting_rate.py"] == {"control_rate"}
     assert owners[analysis + "clips.py"] == {"render"}
-    assert owners[analysis + "claims.py"] == {"summary"}
+    assert owners[analysis + "claims.py"] == {"summary", "report"}
+    assert owners[analysis + "report.py"] == {"report"}
 
 
 def test_the_import_scan_sees_imports_inside_functions():

@@ -75,7 +75,8 @@ def pipeline(params_dict, tmp_path_factory):
 
 def test_every_stage_writes_its_outputs(pipeline):
     for fig in ("sim_collect", "sim_pb_map", "sim_pb", "sim_control1", "sim_control2", "sim_control3",
-                "act_pb", "act_control", "sim_generalisation", "sim_generalisation_bias", "sim_control_rate"):
+                "act_pb", "act_control", "sim_generalisation", "sim_generalisation_nearest", "sim_generalisation_bias",
+                "sim_control_rate"):
         assert (pipeline / f"figures/{fig}.png").stat().st_size > 5_000, fig
     for run in PARAMS.train_runs:
         assert (pipeline / f"data/models/{run}.pt").exists()
@@ -186,9 +187,32 @@ def test_a_forced_rerun_leaves_every_byte_as_it_was(pipeline):
 
 def test_the_summary_holds_the_headline_numbers(pipeline):
     summary = json.loads((pipeline / "metrics/summary.json").read_text())
-    assert set(summary) == {"collect_falls", "mse_1step", "E5_E_z_m", "E9_ratio_to_none", "E10_E_z_integral_ms", "claims"}
-    assert set(summary["collect_falls"]) == set(PARAMS.collect.methods)
+    assert set(summary) == {"E1", "E2", "E5", "E9", "E10", "claims"}
+    assert set(summary["E1"]["collection_falls"]) == set(PARAMS.collect.methods)
+    assert set(summary["E10"]["E_z_integral_m_s"]) == {rate_name(p) for p in PARAMS.control_rate.periods_s}
     assert summary["claims"]["measured"] >= 10 and 0 <= summary["claims"]["held"] <= summary["claims"]["measured"]
+
+
+def test_the_readmes_dvc_views_print_the_metrics_they_promise(pipeline):
+    """Every `dvc metrics show` / `dvc exp show` line of the README's DVC block, run on the
+    reproduced small pipeline: each prints the summary's metrics (columns and numbers)."""
+    import re
+    import shlex
+
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(git + ["add", "-A"], cwd=pipeline, check=True)
+    subprocess.run(git + ["commit", "-qm", "small pipeline"], cwd=pipeline, check=True)
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("**Looking at the numbers with DVC**", 1)[1].split("```bash", 1)[1].split("```", 1)[0]
+    views = [line.split("  #")[0].strip() for line in block.splitlines()
+             if line.startswith(("dvc metrics show", "dvc exp show"))]
+    assert len(views) >= 2, block
+    for view in views:
+        out = subprocess.run([sys.executable, "-m", *shlex.split(view)], cwd=pipeline, capture_output=True, text=True,
+                             env=env)
+        assert out.returncode == 0, (view, out.stderr)
+        assert "E5.E_z_m.none" in out.stdout and re.search(r"\b0\.\d{3}", out.stdout), (view, out.stdout[:2000])
 
 
 def _outputs_digest(pipeline):
@@ -221,7 +245,7 @@ def test_a_failed_stage_gets_its_previous_outputs_back(pipeline):
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
     git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
     subprocess.run(git + ["add", "-f", "metrics", "figures"], cwd=pipeline, check=True)
-    subprocess.run(git + ["commit", "-qm", "results"], cwd=pipeline, check=True)
+    subprocess.run(git + ["commit", "-qm", "results", "--allow-empty"], cwd=pipeline, check=True)
     notebook = pipeline / "notebooks" / "08_summary.ipynb"
     good = notebook.read_text()
     doc = json.loads(good)

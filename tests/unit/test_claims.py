@@ -3,7 +3,7 @@
 import copy
 
 from conftest import PARAMS
-from dpmpbkit.analysis.claims import evaluate_claims, render_markdown
+from dpmpbkit.analysis.claims import evaluate_claims, render_markdown, render_verdicts
 from dpmpbkit.multiseed import BEGIN, END, write_claims
 
 from dpmpbkit.names import cost_variant_run, wrong_pb_run
@@ -70,7 +70,8 @@ def test_table_is_written_into_the_readme_block(tmp_path):
     readme.write_text(f"intro\n{BEGIN}\nold table\n{END}\nrest\n")
     text = write_claims({0: run(), 1: run()}, WRONG, tmp_path / "claims.md", readme)
     body = readme.read_text()
-    assert "old table" not in body and text in body and body.endswith("rest\n")
+    assert "old table" not in body and body.endswith("rest\n")
+    assert render_verdicts(evaluate_claims([run(), run()], WRONG), [0, 1]) in body
     assert "seeds 0, 1" in render_markdown(evaluate_claims([run()], WRONG), [0, 1])
 
 
@@ -103,7 +104,7 @@ def test_claims_no_run_rebuilds_the_table_from_the_kept_seed_files(tmp_path, mon
     assert (tmp_path / "metrics/claims.md").read_text() == (ROOT / "metrics/claims.md").read_text()
     assert "old table" in readme.read_text()
     assert main(["claims", "--no-run", "--seeds", "0", "1", "2", "--update-readme"]) == 0
-    assert "old table" not in readme.read_text() and "seeds 0, 1, 2" in readme.read_text()
+    assert "old table" not in readme.read_text() and "(seeds 0, 1, 2)" in readme.read_text()
     assert main(["claims", "--no-run", "--seeds", "0", "7"]) == 2  # seed 7 was never run
 
 

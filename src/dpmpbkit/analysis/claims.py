@@ -17,6 +17,24 @@ from ..names import cost_variant_run, shoe_state_key, wrong_pb_run
 from .metrics import clearly_below
 
 
+# the metric files the claims read (metrics/<name>.json)
+METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation", "control_rate")
+
+
+def read_metric_files(metrics_dir) -> dict:
+    """metrics/<name>.json of every file the claims read that exists, by name."""
+    from pathlib import Path
+
+    from ..io import read_json
+
+    files = {}
+    for name in METRIC_FILES:
+        path = Path(metrics_dir) / f"{name}.json"
+        if path.exists():
+            files[name] = read_json(path)
+    return files
+
+
 @dataclass
 class ClaimRow:
     claim: str
@@ -251,6 +269,14 @@ def render_markdown(rows: list[ClaimRow], seeds: list[int]) -> str:
     for r in rows:
         lines.append(f"| {r.claim} | {r.paper} | {r.ours} | {r.verdict} |")
     return head + "\n".join(lines) + "\n"
+
+
+def render_verdicts(rows: list[ClaimRow], seeds: list[int]) -> str:
+    """The claims and their verdicts alone, one line each (the README's short table)."""
+    lines = [f"| claim (seeds {', '.join(map(str, seeds))}) | verdict |", "|---|---|"]
+    lines += [f"| {r.claim} | {'**' + r.verdict + '**' if r.held == r.seeds and r.seeds else r.verdict} |"
+              for r in rows]
+    return "\n".join(lines) + "\n"
 
 
 def per_seed_rows(runs: list[dict], wrong_pb_states_deg) -> list[tuple[str, list]]:

@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..data import Dataset  # noqa: E402
-from ..io import write_figure  # noqa: E402
+from ..io import FIGURE_DPI, PAGE_WIDTH_IN, write_figure  # noqa: E402
 from ..robot import TENSION  # noqa: E402
 
 METHOD_LABELS = {"random": "Random", "gradual": "Gradual", "proposed": "Proposed"}
@@ -23,7 +23,7 @@ def save_figure(fig, path: str | Path) -> None:
     plt.close(fig)
 
 
-def show(fig, dpi: int = 120) -> None:
+def show(fig, dpi: int = FIGURE_DPI) -> None:
     """Show a figure in a notebook as a PNG output (whatever matplotlib's backend), then close it."""
     import io
 
@@ -38,14 +38,16 @@ def show(fig, dpi: int = 120) -> None:
 def plot_collection(datasets: dict[str, Dataset], control_period_s: float):
     """Fig. "sim-collect": theta_ref and z_x over time for each collection method.
 
-    Left and middle: all body states one after another (named along the top; dotted lines
-    between them); a red tick marks a fall, after which the robot was stood up again (the
-    line breaks there). Right: one body state (spine 0, offset 0) with theta_ref and z_x
-    together, where the character of each method is easiest to see.
+    Two rows per method: theta_ref and z_x of all body states one after another (named along
+    the top; dotted lines between them); a red tick marks a fall, after which the robot was
+    stood up again (the line breaks there). The last row: one body state (spine 0, offset 0)
+    per method with theta_ref and z_x together, where the character of each method is
+    easiest to see.
     """
     n = len(datasets)
-    fig, axes = plt.subplots(n, 3, figsize=(16, 2.5 * n + 1.4), squeeze=False,
-                             gridspec_kw={"width_ratios": [2.2, 2.2, 1.4]}, layout="constrained")
+    fig = plt.figure(figsize=(PAGE_WIDTH_IN, 1.05 * 2 * n + 2.6), layout="constrained")
+    grid = fig.add_gridspec(2 * n + 1, n, height_ratios=[1.0] * (2 * n) + [1.9])
+    first = None
     for row, (method, ds) in enumerate(datasets.items()):
         label = f"{METHOD_LABELS.get(method, method)} Collection"
         t = np.arange(len(ds.u)) * control_period_s
@@ -53,48 +55,83 @@ def plot_collection(datasets: dict[str, Dataset], control_period_s: float):
         falls = np.flatnonzero((np.diff(ds.segment) != 0) & (np.diff(ds.state_index) == 0)) + 1
         breaks = np.flatnonzero(np.diff(ds.segment) != 0) + 1  # resets and new body states: no line across
         theta_deg, zx_cm = np.degrees(ds.u[:, 0]), ds.s[:, 0] * 100
-        for col, (y, ylabel, color) in enumerate([(theta_deg, r"$\theta^{ref}$ [deg]", "C0"),
-                                                  (zx_cm, r"$z_x$ [cm]", "C1")]):
-            ax = axes[row, col]
+        for k, (y, ylabel, color) in enumerate([(theta_deg, r"$\theta^{ref}$ [deg]", "C0"),
+                                                (zx_cm, r"$z_x$ [cm]", "C1")]):
+            ax = fig.add_subplot(grid[2 * row + k, :], sharex=first)
+            first = first or ax
             ax.plot(np.insert(t, breaks, np.nan), np.insert(y, breaks, np.nan), lw=0.5, color=color)
             for b in boundaries:
                 ax.axvline(b * control_period_s, color="0.6", ls=":", lw=0.8)
             low, high = np.nanmin(y), np.nanmax(y)
             span = high - low
-            ax.set_ylim(low - 0.05 * span, high + 0.2 * span)  # room above the data for the fall ticks
-            ax.plot(falls * control_period_s, np.full(len(falls), high + 0.12 * span), "|", color="red", ms=7)
-            ax.set_ylabel(ylabel)
-            ax.set_title(f"{label}: {len(falls)} falls", fontsize=10, loc="left")
+            ax.set_ylim(low - 0.05 * span, high + 0.25 * span)  # room above the data for the fall ticks
+            ax.plot(falls * control_period_s, np.full(len(falls), high + 0.14 * span), "|", color="red", ms=6)
+            ax.set_ylabel(ylabel, fontsize=8)
+            ax.tick_params(labelsize=7.5, labelbottom=(row == n - 1 and k == 1))
+            if k == 0:
+                ax.set_title(f"{label}: {len(falls)} falls", fontsize=8.5, loc="left")
             ax.grid(alpha=0.3)
-            if row == 0:
+            if row == 0 and k == 0:
                 edges = np.concatenate([[0], boundaries, [len(t)]]) * control_period_s
                 top = ax.secondary_xaxis("top")
                 top.set_xticks((edges[:-1] + edges[1:]) / 2,
-                               [f"{b.spine_pitch_deg:+g}°\n{b.ankle_offset_deg:+g}°" for b in ds.body_states],
-                               fontsize=6)
+                               [f"{b.spine_pitch_deg:+g}° / {b.ankle_offset_deg:+g}°" for b in ds.body_states],
+                               fontsize=7)
                 top.tick_params(length=0)
                 top.set_xlabel("body state: spine pitch / ankle offset", fontsize=8)
-            if row == n - 1:
-                ax.set_xlabel(f"time [s] ({len(ds.body_states)} body states one after another)")
-        k = next((i for i, b in enumerate(ds.body_states) if b.spine_pitch_deg == 0 and b.ankle_offset_deg == 0), 0)
-        idx = np.flatnonzero(ds.state_index == k)
+            if row == n - 1 and k == 1:
+                ax.set_xlabel(f"time [s] ({len(ds.body_states)} body states one after another)", fontsize=8)
+        k0 = next((i for i, b in enumerate(ds.body_states) if b.spine_pitch_deg == 0 and b.ankle_offset_deg == 0), 0)
+        idx = np.flatnonzero(ds.state_index == k0)
         tk = (idx - idx[0]) * control_period_s
         cut = np.flatnonzero(np.diff(ds.segment[idx]) != 0) + 1
-        ax = axes[row, 2]
+        ax = fig.add_subplot(grid[2 * n, row])
         ax.plot(np.insert(tk, cut, np.nan), np.insert(theta_deg[idx], cut, np.nan), lw=0.8, color="C0")
-        ax.set_ylabel(r"$\theta^{ref}$ [deg]", color="C0")
+        ax.set_ylabel(r"$\theta^{ref}$ [deg]", color="C0", fontsize=8)
         twin = ax.twinx()
         twin.plot(np.insert(tk, cut, np.nan), np.insert(zx_cm[idx], cut, np.nan), lw=0.8, color="C1", alpha=0.8)
-        twin.set_ylabel(r"$z_x$ [cm]", color="C1")
-        ax.set_title(f"{label}, {ds.body_states[k].label}", fontsize=9, loc="left")
+        twin.set_ylabel(r"$z_x$ [cm]", color="C1", fontsize=8)
+        for a in (ax, twin):
+            a.tick_params(labelsize=7)
+        b0 = ds.body_states[k0]
+        ax.set_title(f"{METHOD_LABELS.get(method, method)}, ({b0.spine_pitch_deg:+g}°, {b0.ankle_offset_deg:+g}°)",
+                     fontsize=8, loc="left")
         ax.grid(alpha=0.3)
-        if row == n - 1:
-            ax.set_xlabel("time [s]")
+        ax.set_xlabel("time [s]", fontsize=8)
     handles = [plt.Line2D([], [], color="red", marker="|", ls="none", ms=8),
                plt.Line2D([], [], color="0.6", ls=":")]
     fig.legend(handles, ["a fall (the robot is stood up again; the line breaks)", "next body state"],
                loc="outside lower center", ncols=2, fontsize=8, frameon=False)
     return fig
+
+
+def annotate_apart(ax, xy: np.ndarray, labels: list[str], fontsize: float = 7.0) -> None:
+    """Label each point of ``xy`` (data coordinates), each label on the side of its point
+    where it overlaps the labels already placed (and the points) least."""
+    ax.autoscale_view()
+    fig = ax.figure
+    to_px = ax.transData.transform
+    pts = to_px(np.asarray(xy, dtype=float))
+    scale = fig.dpi / 72.0  # points -> pixels
+    placed: list[tuple[float, float, float, float]] = []
+    candidates = [((5, 4), "left", "bottom"), ((5, -4), "left", "top"), ((-5, 4), "right", "bottom"),
+                  ((-5, -4), "right", "top"), ((0, 8), "center", "bottom"), ((0, -8), "center", "top")]
+
+    def box(p, offset, ha, va, text):
+        w, h = 0.6 * fontsize * len(text) * scale, 1.2 * fontsize * scale
+        x0 = p[0] + offset[0] * scale - {"left": 0, "center": w / 2, "right": w}[ha]
+        y0 = p[1] + offset[1] * scale - {"bottom": 0, "top": h}[va]
+        return x0, y0, x0 + w, y0 + h
+
+    def overlap(a, b):
+        return max(0.0, min(a[2], b[2]) - max(a[0], b[0])) * max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
+
+    dots = [(x - 4 * scale, y - 4 * scale, x + 4 * scale, y + 4 * scale) for x, y in pts]
+    for p, text in zip(pts, labels):
+        best = min(candidates, key=lambda c: sum(overlap(box(p, *c, text), o) for o in placed + dots))
+        placed.append(box(p, *best, text))
+        ax.annotate(text, ax.transData.inverted().transform(p), textcoords="offset points", xytext=best[0],
+                    ha=best[1], va=best[2], fontsize=fontsize)
 
 
 def _grid_edges(grid: np.ndarray) -> list[tuple[int, int]]:
@@ -123,8 +160,12 @@ def plot_pb_maps(maps: dict, pb_metrics: dict, seed: int = 0, trajectories: dict
     from .pb_space import pb_pca
 
     n = len(maps)
-    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 5.0), squeeze=False, layout="constrained")
-    for ax, (method, (pb, grid)) in zip(axes[0], maps.items()):
+    cols = 2 if n > 1 else 1
+    rows = -(-(n + 1) // cols)  # and one cell for the legend, off the data
+    fig, axes = plt.subplots(rows, cols, figsize=(PAGE_WIDTH_IN, 3.2 * rows + 0.3), squeeze=False,
+                             layout="constrained")
+    panels = axes.ravel()
+    for ax, (method, (pb, grid)) in zip(panels, maps.items()):
         proj = pb_pca(pb, seed=seed)
         xy = proj(pb)
         for i, j in _grid_edges(grid):
@@ -132,8 +173,6 @@ def plot_pb_maps(maps: dict, pb_metrics: dict, seed: int = 0, trajectories: dict
             ax.plot(xy[[i, j], 0], xy[[i, j], 1], color="0.55", lw=1.0, ls="-" if same_offset else "--", zorder=1)
         sc = ax.scatter(xy[:, 0], xy[:, 1], c=grid[:, 1], cmap="coolwarm", s=np.interp(grid[:, 0], [-5, 5], [30, 120]),
                         edgecolor="k", zorder=3)
-        for (x, y), (sp, off) in zip(xy, grid):
-            ax.annotate(f"({sp:g}, {off:g})", (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8)
         for k, (label, traj) in enumerate((trajectories or {}).get(method, [])):
             t = proj(traj)
             color = f"C{k + 2}"
@@ -148,20 +187,26 @@ def plot_pb_maps(maps: dict, pb_metrics: dict, seed: int = 0, trajectories: dict
         ax.plot([], [], color="0.55", lw=1.0, ls="--", label="grid: offset changes")
         m = pb_metrics.get(method, {})
         ev = proj.explained_variance_ratio
-        ax.set_title(f"{METHOD_LABELS.get(method, method)} Collection\n"
-                     f"Procrustes disparity {m.get('procrustes_disparity', float('nan')):.3f}", fontsize=10)
-        ax.set_xlabel(f"PC1 ({ev[0] * 100:.0f} %)")
-        ax.set_ylabel(f"PC2 ({ev[1] * 100:.0f} %)" if len(ev) > 1 else "PC2")
+        ax.set_title(f"{METHOD_LABELS.get(method, method)} Collection: "
+                     f"Procrustes disparity {m.get('procrustes_disparity', float('nan')):.3f}", fontsize=9)
+        ax.set_xlabel(f"PC1 ({ev[0] * 100:.0f} %)", fontsize=8)
+        ax.set_ylabel(f"PC2 ({ev[1] * 100:.0f} %)" if len(ev) > 1 else "PC2", fontsize=8)
+        ax.tick_params(labelsize=8)
         ax.grid(alpha=0.3)
         ax.set_aspect("equal", adjustable="datalim")
-        ax.legend(fontsize=7, loc="best")
-    cbar = fig.colorbar(sc, ax=axes[0].tolist(), shrink=0.8, pad=0.02)
-    cbar.set_label("ankle offset [deg]  (marker size: spine pitch)")
+        annotate_apart(ax, xy, [f"({sp:g}, {off:g})" for sp, off in grid], fontsize=7)
+    key = panels[n]
+    key.axis("off")
+    key.legend(*panels[0].get_legend_handles_labels(), loc="center", fontsize=8, frameon=False)
+    for ax in panels[n + 1:]:
+        ax.set_visible(False)
+    cbar = fig.colorbar(sc, ax=panels[:n].tolist(), shrink=0.8, pad=0.02)
+    cbar.set_label("ankle offset [deg]  (marker size: spine pitch)", fontsize=8)
     return fig
 
 
 def plot_push_comparison(records: dict, metrics: dict, control_period_s: float, show_tension: bool = False,
-                         show_command: bool = False, max_columns: int = 4):
+                         show_command: bool = False, max_columns: int = 3):
     """Figs. "sim-control1/2/3": z_x (offset removed) after the push, one panel per controller.
 
     Every trial is one thin line with a dot per control step (the controller acts only at
@@ -170,14 +215,16 @@ def plot_push_comparison(records: dict, metrics: dict, control_period_s: float, 
     ||f_t - f_(t-1)||_2 and gives E_f.
     """
     import math
+    import textwrap
 
     n = len(records)
-    cols = min(n, max_columns)
+    cols = min(n, 2 if n == 4 else max_columns)
     extra = [kind for kind, on in (("command", show_command), ("tension", show_tension)) if on]
     block = 1 + len(extra)
     rows = math.ceil(n / cols) * block
-    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols + 0.4, 2.5 * rows + 0.7), squeeze=False,
+    fig, axes = plt.subplots(rows, cols, figsize=(PAGE_WIDTH_IN, 2.1 * rows + 0.5), squeeze=False,
                              sharex=True, layout="constrained")
+    chars = int(PAGE_WIDTH_IN / cols * 72 / (0.52 * 7.5))  # a title line that fits its panel at 7.5 pt
     used = set()
     line = {"lw": 0.9, "alpha": 0.8, "marker": "o", "ms": 2.0}
     trials = 0
@@ -192,7 +239,9 @@ def plot_push_comparison(records: dict, metrics: dict, control_period_s: float, 
             ax.plot(t, (rec.s[i, :, 0] - rec.z_offset[i, 0]) * 100, color=f"C{i}", **line)
         ax.axhline(0, color="0.5", lw=0.6)
         falls = f", {m['falls']} fell" if m["falls"] else ""
-        ax.set_title(f"{desc}\n$E_z$ = {m['E_z']:.3f} ± {m['E_z_std']:.3f} m{falls}", fontsize=8)
+        ax.set_title(textwrap.fill(desc, chars) + f"\n$E_z$ = {m['E_z']:.3f} ± {m['E_z_std']:.3f} m{falls}",
+                     fontsize=7.5)
+        ax.tick_params(labelsize=7.5)
         ax.grid(alpha=0.3)
         ax.set_ylim(-12, 12)
         if col == 0:
@@ -213,6 +262,7 @@ def plot_push_comparison(records: dict, metrics: dict, control_period_s: float, 
                 ax.set_title(f"$E_f$ = {m['E_f']:.1f} N", fontsize=8)
                 if col == 0:
                     ax.set_ylabel(r"$\|f_t - f_{t-1}\|_2$ [N]")
+            ax.tick_params(labelsize=7.5)
             ax.grid(alpha=0.3)
     for r in range(rows):
         for c in range(cols):
@@ -239,11 +289,10 @@ def plot_shoe_pb_map(pb: np.ndarray, names: list[str], paths: dict, seed: int = 
     xy = proj(pb)
     shoes = sorted({n.split("/")[0] for n in names})
     colors = {s: f"C{i}" for i, s in enumerate(shoes)}
-    fig, ax = plt.subplots(figsize=(7.5, 6.2), layout="constrained")
+    fig, ax = plt.subplots(figsize=(PAGE_WIDTH_IN, 6.4), layout="constrained")
     for (x, y), name in zip(xy, names):
         shoe, posture = name.split("/")
         ax.scatter(x, y, s=90, color=colors[shoe], marker=POSTURE_MARKERS.get(posture, "D"), edgecolor="k", zorder=3)
-        ax.annotate(name, (x, y), textcoords="offset points", xytext=(6, 4), fontsize=7)
     for s in shoes:
         ax.scatter([], [], color=colors[s], marker="o", edgecolor="k", label=s)
     for posture, marker in POSTURE_MARKERS.items():
@@ -261,7 +310,8 @@ def plot_shoe_pb_map(pb: np.ndarray, names: list[str], paths: dict, seed: int = 
     ax.set_ylabel(f"PC2 ({ev[1] * 100:.0f} %)" if len(ev) > 1 else "PC2")
     ax.set_title("PB of the shoe x posture states (E8, emulated in simulation)", fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
+    annotate_apart(ax, xy, names, fontsize=8)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=4, fontsize=8, frameon=False)
     return fig
 
 

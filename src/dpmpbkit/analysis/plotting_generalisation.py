@@ -27,16 +27,20 @@ def _label(run: str, result) -> str:
     return f"{design} design{_models(result, design)}:\n{CONTROLLER_LABELS.get(kind, kind)}"  # 2 lines: fits a panel
 
 
-def plot_generalisation(result):
+def plot_generalisation(result, kind: str = "online"):
     """Heat maps of E_z / E_z(None) (blue: better than holding still, red: worse; log colour
-    scale) per controller over (ankle offset, spine pitch); x marks falls, h the states where
-    the validity gate held in a trial, outlines or dots the body states each design was trained on."""
+    scale) over (ankle offset, spine pitch): the tuned PD and each design's DPMPB with p of
+    ``kind`` ("online": found online in the state; "nearest": the nearest trained state's).
+    Each cell gives the ratio and, under it, ×n for n falls; hatching marks the states where
+    the validity gate held in a trial; outlined cells or gold dots the body states the design
+    was trained on (a cell's numbers sit on the side away from a dot)."""
+    from matplotlib.patches import Patch
+
     spines, offsets = result.grid
-    runs = [r for r in result.states[0]["runs"] if r != "none"]
-    cols = min(len(runs), 3)
+    runs = [r for r in result.states[0]["runs"] if r == "pd_tuned" or r.endswith(f"_{kind}")]
+    cols = 2
     rows = -(-len(runs) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols + 1.0, 3.9 * rows + 0.4), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(rows, cols, figsize=(7.0, 2.95 * rows + 0.9), squeeze=False, layout="constrained")
     norm = TwoSlopeNorm(vmin=-2.0, vcenter=0.0, vmax=2.0)
     index = {(s["spine_deg"], s["offset_deg"]): s for s in result.states}
     # cells equally wide whatever the spacing of the grid values (no crowded ticks); a state
@@ -51,41 +55,52 @@ def plot_generalisation(result):
         ax = axes[k // cols, k % cols]
         ratio = np.array([[index[(sp, off)]["runs"][run]["ratio_to_none"] for off in offsets] for sp in spines])
         mesh = ax.pcolormesh(xe, ye, np.log2(ratio), cmap="RdBu_r", norm=norm, shading="flat")
-        for i, sp in enumerate(spines):
-            for j, off in enumerate(offsets):
-                m = index[(sp, off)]["runs"][run]
-                held = m.get("gate_held_steps", 0) > 0  # the validity gate held (or handed over) in a trial
-                text = f"{ratio[i, j]:.2f}" + ("h" if held else "") + (f"\n×{m['falls']}" if m["falls"] else "")
-                ax.text(j, i, text, ha="center", va="center", fontsize=6.5,
-                        color="white" if abs(np.log2(ratio[i, j])) > 1.2 else "black")
         design = run.rpartition("_")[0]
         trained = np.asarray(result.trained_states.get(design, []), dtype=float).reshape(-1, 2)
         on_grid = [(sp, off) for sp, off in trained if sp in spines and off in offsets]
+        dots = np.empty((0, 2))
         if len(on_grid) == len(trained):
             for sp, off in on_grid:
                 i, j = list(spines).index(sp), list(offsets).index(off)
-                ax.add_patch(Rectangle((xe[j], ye[i]), xe[j + 1] - xe[j], ye[i + 1] - ye[i], fill=False, lw=2.0,
-                                       ec="k"))
+                ax.add_patch(Rectangle((xe[j], ye[i]), 1, 1, fill=False, lw=1.8, ec="k"))
         else:
-            ax.plot(at(trained[:, 1], offsets), at(trained[:, 0], spines), "o", ms=5, mfc="gold", mec="k",
-                    label="trained states")
-            ax.legend(loc="lower right", fontsize=6)
+            dots = np.column_stack([at(trained[:, 1], offsets), at(trained[:, 0], spines)])
+            ax.plot(dots[:, 0], dots[:, 1], "o", ms=3.5, mfc="gold", mec="k", mew=0.6, zorder=4)
+        for i, sp in enumerate(spines):
+            for j, off in enumerate(offsets):
+                m = index[(sp, off)]["runs"][run]
+                if m.get("gate_held_steps", 0) > 0:  # the validity gate held (or handed over) in a trial
+                    ax.add_patch(Rectangle((xe[j], ye[i]), 1, 1, fill=False, hatch="///", ec="0.65", lw=0))
+                inside = [d for d in dots if abs(d[0] - j) < 0.5 and abs(d[1] - i) < 0.5]
+                dy = -0.28 if inside and inside[0][1] > i else (0.28 if inside else 0.0)  # away from a dot
+                text = f"{ratio[i, j]:.2f}" + (f"\n×{m['falls']}" if m["falls"] else "")
+                ax.text(j, i + dy, text, ha="center", va="center", fontsize=8, linespacing=0.9,
+                        color="white" if abs(np.log2(ratio[i, j])) > 1.2 else "black", zorder=5)
         s = result.summary[run]
-        ax.set_title(f"{_label(run, result)}\nmean {s['mean_ratio']:.2f}, worst {s['worst_ratio']:.2f}, "
-                     f"falls {s['falls']}, better/worse than None in "
-                     f"{s['states_better_than_none']}/{s['states_worse_than_none']}",
-                     fontsize=8)
-        ax.set_xlabel(r"ankle offset $\theta^{offset}_{a-p}$ [deg]")
-        ax.set_ylabel(r"spine pitch $\theta_{s-p}$ [deg]")
-        ax.set_xticks(range(len(offsets)), [f"{v:g}" for v in offsets])
-        ax.set_yticks(range(len(spines)), [f"{v:g}" for v in spines])
+        name = CONTROLLER_LABELS[run] if run in CONTROLLER_LABELS else f"{design} design{_models(result, design)}"
+        ax.set_title(f"{name}\nmean {s['mean_ratio']:.2f}, worst {s['worst_ratio']:.2f}, falls {s['falls']}\n"
+                     f"better / worse than None: {s['states_better_than_none']} / {s['states_worse_than_none']}",
+                     fontsize=7.5)
+        ax.set_xticks(range(len(offsets)), [f"{v:g}" for v in offsets], fontsize=7.5)
+        ax.set_yticks(range(len(spines)), [f"{v:g}" for v in spines], fontsize=7.5)
+        if k // cols == rows - 1 or k + cols >= len(runs):
+            ax.set_xlabel(r"ankle offset $\theta^{offset}_{a-p}$ [deg]", fontsize=8)
+        if k % cols == 0:
+            ax.set_ylabel(r"spine pitch $\theta_{s-p}$ [deg]", fontsize=8)
     for k in range(len(runs), rows * cols):
         axes[k // cols, k % cols].set_visible(False)
-    cbar = fig.colorbar(mesh, ax=axes.ravel().tolist(), shrink=0.8)
+    cbar = fig.colorbar(mesh, ax=axes.ravel().tolist(), shrink=0.6, pad=0.02)
     ticks = np.array([-2, -1, 0, 1, 2])
     cbar.set_ticks(ticks)
     cbar.set_ticklabels([f"{2.0 ** t:g}" for t in ticks])
-    cbar.set_label(r"$E_z$ / $E_z$(None)  (outlined: trained states; ×n: falls; h: the gate held in a trial)")
+    cbar.set_label(r"$E_z$ / $E_z$(None)", fontsize=8)
+    key = [Patch(facecolor="white", edgecolor="k", lw=1.8, label="trained state (on the grid)"),
+           plt.Line2D([], [], marker="o", ls="none", ms=4, mfc="gold", mec="k", label="trained state (drawn)"),
+           Patch(facecolor="white", edgecolor="0.45", hatch="////", label="the validity gate held in a trial"),
+           plt.Line2D([], [], ls="none", label="×n under a ratio: n falls")]
+    fig.legend(handles=key, loc="outside lower center", ncols=2, fontsize=7.5, frameon=False)
+    fig.suptitle(f"E9: $E_z$ / $E_z$(None) at each body state; DPMPB with {CONTROLLER_LABELS[kind].split(', ')[1]}",
+                 fontsize=9)
     return fig
 
 
@@ -112,7 +127,7 @@ def plot_standing_bias(result):
     for designs, kind in _bias_panels(result):
         rows.setdefault(kind, []).append(designs)
     cols = max(len(row) for row in rows.values())
-    fig, axes = plt.subplots(len(rows), cols, figsize=(4.4 * cols + 0.4, 3.3 * len(rows) + 0.3), squeeze=False,
+    fig, axes = plt.subplots(len(rows), cols, figsize=(7.0, 2.9 * len(rows) + 0.3), squeeze=False,
                              sharex=True, sharey=True, layout="constrained")
     index = {(s["spine_deg"], s["offset_deg"]): s for s in result.states}
     bottom = len(list(rows.values())[-1])  # columns with a panel in the last row

@@ -26,22 +26,26 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
     integral of |z_x - offset| (mean and standard deviation over trials; a cross: a trial
     fell) per controller over the rate, both axes logarithmic."""
     names = list(rates)
-    fig = plt.figure(figsize=(3.2 * len(names), 7.0), layout="constrained")
-    grid = fig.add_gridspec(2, max(len(names), 2), height_ratios=[1.0, 1.1])
+    cols = 2
+    top_rows = -(-len(names) // cols)
+    fig = plt.figure(figsize=(7.0, 2.3 * top_rows + 3.2), layout="constrained")
+    grid = fig.add_gridspec(top_rows + 1, cols, height_ratios=[1.0] * top_rows + [1.5])
     first = None
     for i, name in enumerate(names):
         row = rates[name]
-        ax = fig.add_subplot(grid[0, i], sharey=first)
+        ax = fig.add_subplot(grid[i // cols, i % cols], sharey=first)
         first = first or ax
         for run, z in traces[name].items():
             ax.plot(np.arange(len(z)) * 0.01, z * 100, color=COLORS[run], lw=1.0, label=_label(run, row))
         ax.axhline(0.0, color="0.8", lw=0.6)
-        ax.set_title(f"{row['rate_hz']:.3g} Hz (period {row['period_s'] * 1e3:.0f} ms)")
-        ax.set_xlabel("time after the push starts [s]")
-        if i == 0:
-            ax.set_ylabel(r"$z_x$ − offset [cm], trial 1 (every 10 ms)")
-        ax.legend(fontsize=6.5, loc="upper right")
-    ax = fig.add_subplot(grid[1, :])
+        ax.set_title(f"{row['rate_hz']:.3g} Hz (period {row['period_s'] * 1e3:.0f} ms)", fontsize=9)
+        ax.tick_params(labelsize=7.5)
+        if i // cols == top_rows - 1:
+            ax.set_xlabel("time after the push starts [s]", fontsize=8)
+        if i % cols == 0:
+            ax.set_ylabel(r"$z_x$ − offset [cm]" "\n" r"trial 1, every 10 ms", fontsize=8)
+        ax.legend(fontsize=7, loc="upper right")
+    ax = fig.add_subplot(grid[top_rows, :])
     hz = [rates[n]["rate_hz"] for n in names]
     for run in LABELS:
         pts = [(rates[n]["rate_hz"], rates[n]["runs"][run]) for n in names if run in rates[n]["runs"]]
@@ -58,14 +62,18 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
                        if run in rates[n]["runs"] and rates[n]["runs"][run]["falls"]], "x", color=COLORS[run], ms=9)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    values = [r["E_z_integral_ms"] + r["E_z_integral_ms_std"] for n in names for r in rates[n]["runs"].values()]
+    ax.set_ylim(min(r["E_z_integral_ms"] for n in names for r in rates[n]["runs"].values()) / 1.3,
+                max(values) * 1.6)  # room above the highest point and its bar: no point at the edge
     lo, hi = ax.get_ylim()  # plain numbers (0.05, not 5 x 10^-2) at 1-2-5 steps inside the data's range
     ticks = [v for v in np.outer(10.0 ** np.arange(-3, 2), (1, 2, 3, 5)).ravel() if lo <= v <= hi]
     ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
     ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xticks(hz, [f"{h:.3g}" for h in hz])
-    ax.set_xlabel("control rate [Hz]")
-    ax.set_ylabel(r"$\int |z_x - z_x^{offset}|\,dt$ over 6 s [m s], log scale")
+    ax.tick_params(labelsize=7.5)
+    ax.set_xlabel("control rate [Hz]", fontsize=8)
+    ax.set_ylabel(r"$\int |z_x - z_x^{offset}|\,dt$ over 6 s" "\n" r"[m s], log scale", fontsize=8)
     trials = rates[names[0]]["runs"]["none"]["trials"]
-    ax.set_title(f"E_z as a time integral ({trials} trials, mean ± sd; × a fall)")
-    ax.legend(fontsize=7)
+    ax.set_title(rf"$E_z$ as a time integral ({trials} trials, mean ± sd; × a fall)", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left")
     return fig

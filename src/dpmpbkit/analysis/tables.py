@@ -89,9 +89,11 @@ def _flatten(cells: dict, prefix: str = "") -> dict:
 
 
 def table(metrics: dict, index: str = "", depth: int = 1, digits: int = 4, title: str = "",
-          columns: list[str] | None = None) -> Table:
+          columns: list[str] | None = None, labels: dict[str, str] | None = None) -> Table:
     """A nested metrics dict as a table: the first ``depth`` levels of keys label the rows
-    (joined by " / "), deeper levels become dotted column names; ``columns`` picks and orders them."""
+    (joined by " / "), deeper levels become dotted column names; ``columns`` picks and orders them.
+    ``labels`` names rows in words (row key, as joined, -> label); with it, only the rows it
+    names are shown, in its order."""
     rows: list[tuple[str, dict]] = []
 
     def walk(node: dict, labels: list[str]):
@@ -105,4 +107,7 @@ def table(metrics: dict, index: str = "", depth: int = 1, digits: int = 4, title
                 rows.append((" / ".join(labels + [str(key)]), cells))
 
     walk(metrics, [])
+    if labels is not None:
+        found = dict(rows)
+        rows = [(label, found[key]) for key, label in labels.items() if key in found]
     return Table(rows, index, digits, title)

@@ -67,6 +67,18 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     return OnlineResult(metrics, maps, trajectories, paths, seed)
 
 
+def row_labels(result: OnlineResult) -> dict[str, str]:
+    """The rows of the metrics (method / state key) in words."""
+    from ..analysis.plotting import METHOD_LABELS
+
+    labels = {}
+    for method, states in result.metrics.items():
+        for key in states:
+            spine, offset = key.split("_")
+            labels[f"{method} / {key}"] = f"{METHOD_LABELS.get(method, method)} model at ({spine}°, {offset}°)"
+    return labels
+
+
 def figures(result: OnlineResult) -> dict:
     from ..analysis.plotting import plot_pb_maps
 

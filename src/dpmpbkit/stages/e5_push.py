@@ -95,6 +95,23 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
 FIGURES = {"E5": "sim_control1", "E6": "sim_control2", "E7": "sim_control3"}
 
 
+def row_labels(result: PushResult) -> dict[str, str]:
+    """Every run once, in the order of E5, E6, E7, in words (a run that two experiments share
+    is the row of the first, naming both)."""
+    labels: dict[str, str] = {}
+    for key, names in result.groups.items():
+        for name in names:
+            if name in labels:
+                continue
+            desc = result.records[name][0].replace("$", "")
+            same = next((k for k in labels if result.metrics[k] == result.metrics[name]), None)
+            if same is not None:  # e.g. E7's (C_f, C_u) = (0, 3): the Proposed run of E5 again
+                labels[same] += f" (= {key}: {desc})"
+                continue
+            labels[name] = f"{key}: {desc}"
+    return labels
+
+
 def figures(result: PushResult) -> dict:
     from ..analysis.plotting import plot_push_comparison
 

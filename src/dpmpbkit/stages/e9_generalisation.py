@@ -242,17 +242,32 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
                                 {name: list(d.runs) for name, d in g.designs.items()})
 
 
+def row_labels(result: GeneralisationResult) -> dict[str, str]:
+    """Every controller of the summary, in words."""
+    from ..analysis.plotting_generalisation import CONTROLLER_LABELS
+
+    labels = {"none": "None (theta_ref held at 0)"}
+    for run in result.summary:
+        if run in CONTROLLER_LABELS:
+            labels[run] = CONTROLLER_LABELS[run]
+        elif run != "none":
+            design, _, kind = run.rpartition("_")
+            labels[run] = f"{design} design: {CONTROLLER_LABELS.get(kind, kind)}"
+    return labels
+
+
 def figures(result: GeneralisationResult) -> dict:
     from ..analysis.plotting_generalisation import plot_generalisation, plot_standing_bias
 
-    return {"sim_generalisation": plot_generalisation(result),
+    return {"sim_generalisation": plot_generalisation(result, "online"),
+            "sim_generalisation_nearest": plot_generalisation(result, "nearest"),
             "sim_generalisation_bias": plot_standing_bias(result)}
 
 
 def save(result: GeneralisationResult, metrics_path: str | Path, states_path: str | Path, figure_path: str | Path,
-         bias_figure_path: str | Path) -> None:
+         nearest_figure_path: str | Path, bias_figure_path: str | Path) -> None:
     """The summary (metrics_path), every state's runs, standing errors and online p
-    (states_path), and the two figures."""
+    (states_path), and the three figures (online p, nearest trained p, standing bias)."""
     from ..analysis.plotting import save_figure
 
     write_json(metrics_path, {"summary": result.summary})
@@ -262,4 +277,5 @@ def save(result: GeneralisationResult, metrics_path: str | Path, states_path: st
                                       "ankle_offset_deg": list(result.grid[1])}})
     figs = figures(result)
     save_figure(figs["sim_generalisation"], figure_path)
+    save_figure(figs["sim_generalisation_nearest"], nearest_figure_path)
     save_figure(figs["sim_generalisation_bias"], bias_figure_path)

@@ -1,0 +1,142 @@
+"""The report (docs/report.md): the template docs/report.template.md rendered from the
+metric files, every measured number a reference (:mod:`dpmpbkit.analysis.report`), with
+the tables made here: this seed's claims, E9's designs, the benchmarks and the pipeline's
+stage times (each with the CPU it ran on), and the committed ablations."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..analysis.claims import evaluate_claims, read_metric_files, render_markdown
+from ..analysis.report import Metrics, render
+from ..io import write_text
+
+ABLATIONS_DIR = "ablations"  # under the metrics folder: <name>/<variant>/seed-<n>/*.json and manifest.json
+
+
+@dataclass
+class ReportResult:
+    text: str  # the rendered Markdown
+
+
+def _table(header: list[str], rows: list[list]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _g(value, digits: int = 3) -> str:
+    return f"{value:.{digits}g}" if isinstance(value, float) else str(value)
+
+
+def claims_table(metrics_dir: Path, seed: int, wrong_pb_states_deg) -> str:
+    """The claims as this seed's metric files give them."""
+    return render_markdown(evaluate_claims([read_metric_files(metrics_dir)], wrong_pb_states_deg), [seed])
+
+
+def designs_table(metrics_dir: Path, designs: dict) -> str:
+    """E9: every design and baseline over the grid (mean and worst E_z / E_z(None), states
+    clearly better / worse than None, falls)."""
+    summary = json.loads((metrics_dir / "generalisation.json").read_text())["summary"]
+    rows = []
+    for name, label in [("none", "None"), ("pd_tuned", "tuned PD (E5's gains)")] + [
+            (f"{d}_{p}", f"{d} design, {'online' if p == 'online' else 'nearest trained'} p")
+            for d in designs for p in ("online", "nearest")]:
+        s = summary[name]
+        rows.append([label, _g(s.get("mean_ratio", 1.0)), _g(s.get("worst_ratio", 1.0)),
+                     s.get("states_better_than_none", "–"), s.get("states_worse_than_none", "–"), s["falls"]])
+    return _table(["controller", "mean E_z / E_z(None)", "worst", "states clearly better", "clearly worse", "falls"],
+                  rows)
+
+
+def cpu_of(record: dict) -> str:
+    return record.get("cpu") or "not recorded"
+
+
+def bench_table(metrics_dir: Path) -> str:
+    """``python -m dpmpbkit bench control`` and ``bench control --rate``: one control step."""
+    path = metrics_dir / "bench.json"
+    if not path.exists():
+        return "No benchmark recorded (`python -m dpmpbkit bench control` writes metrics/bench.json)."
+    b = json.loads(path.read_text())
+    rows = [["5 Hz, N_step 6 (E5)", _g(b["control_ms_median"]), _g(b["control_ms_p90"]),
+             _g(b["reference_ms_median"]), _g(b["speedup"]), _g(b["online_update_ms_median"]), "200"]]
+    for rate, r in sorted(b.get("rates", {}).items(), key=lambda kv: -kv[1]["period_ms"]):
+        for steps, h in sorted(r["horizons"].items(), key=lambda kv: int(kv[0])):
+            rows.append([f"{rate}, N_step {steps}", _g(h["control_ms_median"]), _g(h["control_ms_p90"]),
+                         _g(h["reference_ms_median"]), _g(h["speedup"]), _g(h["online_update_ms_median"]),
+                         _g(r["period_ms"])])
+    return (_table(["setting", "control step median [ms]", "p90 [ms]", "paper-style reference [ms]", "speed-up",
+                    "online update [ms]", "period [ms]"], rows) + f"\n\nCPU: {cpu_of(b)}; one thread.")
+
+
+def stage_times_table(metrics_dir: Path) -> str:
+    """The pipeline's stage wall times of the last recorded full run (``tools/repro.py --record``)."""
+    path = metrics_dir / "pipeline_times.json"
+    if not path.exists():
+        return "No run recorded (`python tools/repro.py --record` writes metrics/pipeline_times.json)."
+    t = json.loads(path.read_text())
+    stages = sorted(t["stages_s"].items(), key=lambda kv: -kv[1])
+    rows = [[f"`{name}`", f"{seconds:.0f}"] for name, seconds in stages]
+    return (_table(["stage", "wall time [s]"], rows)
+            + f"\n\nAll {len(stages)} stages, {t['jobs']} at a time: {t['wall_s'] / 60:.1f} min of wall time, "
+              f"{sum(t['stages_s'].values()) / 60:.1f} min of stage time; CPU: {cpu_of(t)}.")
+
+
+def run_times_text(metrics_dir: Path) -> str:
+    """The README's run times of its two commands, from metrics/pipeline_times.json."""
+    path = metrics_dir / "pipeline_times.json"
+    if not path.exists():
+        return "Run times: none recorded yet (`python tools/repro.py --record`)."
+    t = json.loads(path.read_text())
+    test = (f"`make test`: {t['test_s'] / 60:.1f} min of pytest ({t['tests']} tests, both cores)"
+            if "test_s" in t else "`make test`: no test run recorded")
+    return (f"Measured on {cpu_of(t)}: `make repro`: {t['wall_s'] / 60:.1f} min for all {len(t['stages_s'])} "
+            f"stages, {t['jobs']} at a time; {test}; the set-up of a fresh `.venv` adds a few minutes to the "
+            f"first of them.")
+
+
+def ablations_table(metrics_dir: Path) -> str:
+    """Every committed ablation (``metrics/ablations/<name>/``): its command and, per variant,
+    the mean over seeds of the values its manifest names."""
+    root = metrics_dir / ABLATIONS_DIR
+    manifests = sorted(root.glob("*/manifest.json")) if root.is_dir() else []
+    if not manifests:
+        return ("No ablation has committed metric files yet: an ablation's numbers enter this report only from "
+                "`metrics/ablations/<name>/`, with the command that made them.")
+    parts = []
+    for manifest_path in manifests:
+        manifest = json.loads(manifest_path.read_text())
+        metrics = Metrics(manifest_path.parent)
+        rows = []
+        for variant, seeds in manifest["variants"].items():
+            cells = [variant]
+            for ref in manifest["report"]:
+                values = [metrics.value(f"{variant}/seed-{s}/{ref}") for s in seeds]
+                cells.append(_g(sum(values) / len(values)))
+            rows.append(cells)
+        parts.append(f"**{manifest_path.parent.name}** (`{manifest['command']}`)\n\n"
+                     + _table(["variant", *manifest["report"]], rows))
+    return "\n\n".join(parts)
+
+
+def run(template_path: str | Path, metrics_dir: str | Path, params_path: str | Path, seed: int, wrong_pb_states_deg,
+        designs, root: str | Path = ".") -> ReportResult:
+    """The report rendered from ``template_path``, the metric files in ``metrics_dir`` and
+    the constants of ``params_path``."""
+    from ..config import read_params_dict
+
+    metrics_dir = Path(metrics_dir)
+    tables = {"claims": lambda: claims_table(metrics_dir, seed, wrong_pb_states_deg),
+              "designs": lambda: designs_table(metrics_dir, designs),
+              "bench": lambda: bench_table(metrics_dir),
+              "stage_times": lambda: stage_times_table(metrics_dir),
+              "ablations": lambda: ablations_table(metrics_dir)}
+    text = render(Path(template_path).read_text(), Metrics(metrics_dir, read_params_dict(params_path)), tables, root)
+    return ReportResult(text)
+
+
+def save(result: ReportResult, report_path: str | Path) -> None:
+    write_text(report_path, result.text)
