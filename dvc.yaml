@@ -394,6 +394,7 @@ stages:
       - src/dpmpbkit/analysis/plotting_generalisation.py
       - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
+      - src/dpmpbkit/controllers.py
       - src/dpmpbkit/control
       - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py

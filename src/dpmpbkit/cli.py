@@ -13,6 +13,7 @@ import signal
 import sys
 from pathlib import Path
 
+from .cli_controllers import compile_notice, controller_factory, design_factory  # noqa: F401 (the CLI's API)
 from .cli_parser import build_parser
 from .config import ConfigError, load_params
 
@@ -97,60 +98,6 @@ def _cmd_train(args) -> int:
     return 0
 
 
-def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb_state_deg=None,
-                       pb_online: bool = False, control=None, seed: int = 0, pb_prior: float | None = None):
-    """A controller factory by name, as the command line builds it: ``none``, ``pd`` or ``dpmpb``.
-
-    ``dpmpb`` needs ``model_path`` (a model file, or a list of them: their ensemble) and
-    either ``pb_state_deg`` (the trained p of that (spine, offset) with ``body``'s elbow and
-    shoe; an error if the model did not train that body state) or ``pb_online`` (p
-    adapted online from 0 in ``body`` first, as in E4; each member's own, on the same samples;
-    with ``pb_prior`` > 0, under a Gaussian prior of that weight on the trained p).
-    Returns (factory, info) where info says what was used.
-    """
-    from .control import HoldController, PDController, balance_controller_factory
-    from .loops import adapt_online
-    from .model import TrainedModel, trained_online_adapter
-    from .robot import ROBOT_NAME, BodyState
-
-    if kind == "none":
-        return HoldController, {"controller": "none"}
-    if kind == "pd":
-        if kp is None or kd is None:
-            raise ValueError("a pd controller needs both --kp and --kd")
-        period = p.robot.control_period_s
-        return (lambda: PDController(kp, kd, period)), {"controller": "pd", "kp": kp, "kd": kd}
-    if kind != "dpmpb":
-        raise ValueError(f"unknown controller {kind!r}; choose none, pd or dpmpb")
-    if not model_path:
-        raise ValueError("a dpmpb controller needs a model file (--model data/models/proposed.pt)")
-    if (pb_state_deg is None) == (not pb_online):
-        raise ValueError("a dpmpb controller needs exactly one of --pb-state SPINE,OFFSET or --pb-online")
-    if pb_prior is not None and not pb_online:
-        raise ValueError(f"--pb-prior {pb_prior}: a prior on online p needs --pb-online")
-    if pb_prior is not None and pb_prior < 0:
-        raise ValueError(f"--pb-prior {pb_prior}: must be >= 0 (0: the paper's online p)")
-    paths = [model_path] if isinstance(model_path, (str, Path)) else list(model_path)
-    trained = [TrainedModel.load(path, ROBOT_NAME, p.robot.control_period_s) for path in paths]
-    control = p.control if control is None else control
-    models = [t.model for t in trained]
-    balance_controller_factory(models, [t.pb[0] for t in trained], control)()  # an ensemble's data checked first
-    if pb_online:
-        adapter = trained_online_adapter(trained, p.online, pb_prior or 0.0)
-        path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, p.robot, p.shoes, p.collect)
-        pbs, source = path[-1].reshape(len(trained), -1), f"online in {body.name} ({falls} falls while adapting)"
-    else:
-        pb_body = BodyState(float(pb_state_deg[0]), float(pb_state_deg[1]), body.elbow_pitch_deg, body.shoe)
-        pbs, source = [t.pb_of(pb_body) for t in trained], f"trained p of {pb_body.label}"
-    factory = balance_controller_factory(models, pbs, control)
-    one = len(trained) == 1
-    info = {"controller": "dpmpb", "model": str(paths[0]) if one else [str(x) for x in paths],
-            "pb": [float(x) for x in pbs[0]] if one else [[float(x) for x in pb] for pb in pbs], "pb_source": source,
-            **({"pb_prior": pb_prior or 0.0} if pb_online else {}),
-            "c_f": control.c_f, "c_l": control.c_l, "c_u": control.c_u}
-    return factory, info
-
-
 def _cmd_push(args) -> int:
     from .analysis.metrics import push_metrics
     from .loops import push_test
@@ -187,27 +134,35 @@ def _push_setup(args):
             _existing(path, "model file")
     _writable(args.out, "--out")
     body = BodyState(args.spine, args.offset, args.elbow, p.collect.shoe)
+    if args.design is not None:
+        given = [flag for flag, on in (("--controller", args.controller != "none"), ("--model", args.model),
+                                       ("--pb-state", args.pb_state), ("--pb-online", args.pb_online),
+                                       ("--pb-prior", args.pb_prior is not None), ("--kp", args.kp is not None),
+                                       ("--kd", args.kd is not None)) if on]
+        if given:
+            raise ValueError(f"--design {args.design} is a whole controller: leave out {', '.join(given)}")
+        factory, info = design_factory(p, args.design, body, args.model_dir, args.control_setup, seed=p.seed)
+        return p, body, factory, info
     factory, info = controller_factory(p, args.controller, body, args.kp, args.kd, args.model, args.pb_state,
                                        args.pb_online, p.control, seed=p.seed, pb_prior=args.pb_prior)
     return p, body, factory, info
 
 
 def _cmd_render(args) -> int:
-    from .analysis.clips import compose_clip, gif_bytes
+    from .analysis.clips import check_video_path, clip_bytes, compose_clip
     from .analysis.metrics import push_metrics
     from .io import write_bytes
     from .loops.render import film_push
     from .robot import TENSION
 
-    if args.out is None or not args.out.endswith(".gif"):
-        raise ValueError(f"--out {args.out}: the clip is written as an animated GIF (name it *.gif)")
+    suffix = check_video_path(args.out or "")
     p, body, factory, info = _push_setup(args)
     clip = film_push(p.robot, p.shoes, p.push, p.render, body, factory, p.push.force_n, p.push.steps, p.seed,
                      link=p.push.link, duration_s=p.push.duration_s)
     label = {"none": "None (theta_ref held at 0)", "pd": f"PD (K_P {args.kp:g}, K_D {args.kd:g})" if args.kp is not None
              else "PD", "dpmpb": "DPMPB"}[args.controller] + f", {body.label}, {p.push.force_n:g} N"
-    write_bytes(args.out, gif_bytes(compose_clip(clip, label, p.robot.control_period_s), p.render.fps,
-                                    p.render.gif_colors))
+    write_bytes(args.out, clip_bytes(compose_clip(clip, label, p.robot.control_period_s), p.render.fps,
+                                     p.render.gif_colors, suffix))
     print(json.dumps({**push_metrics(clip.record, TENSION), **info, "body_state": body.name, "frames": len(clip.frames),
                       "out": args.out}, indent=1))
     return 0

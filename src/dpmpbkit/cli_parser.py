@@ -118,6 +118,12 @@ def build_parser() -> argparse.ArgumentParser:
                        help=of("push duration [s]", ("push.duration_s", val(lambda q: q.push.duration_s))))
         p.add_argument("--link", help=of(f"the link pushed, one of {', '.join(LINKS)}",
                                          ("push.link", val(lambda q: q.push.link))))
+        designs = ", ".join(["none", "pd_tuned", *(p0.generalisation.designs if p0 else [])])
+        p.add_argument("--design", metavar="NAME", help=f"one of the study's controllers, as E9 runs it ({designs}; "
+                       "dpmpbkit.controllers): replaces --controller, --model, --pb-*, --kp/--kd")
+        p.add_argument("--model-dir", default="data/models", help="--design: the folder of the model files")
+        p.add_argument("--control-setup", default="metrics/control_setup.json",
+                       help="--design: E5's tuned PD gains (the push stage writes them)")
         p.add_argument("--controller", choices=["none", "pd", "dpmpb"], default="none",
                        help="none: theta_ref held at 0; pd: PD on z_x; dpmpb: the learned balance controller")
         p.add_argument("--kp", type=finite, help="pd: K_P [rad/m] (required with pd; E5 tuned: metrics/control_setup.json)")
@@ -149,16 +155,16 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     p = command("push", "a push test at any body state with any controller; prints the metrics (E_z, E_f, falls) as "
-                "JSON", "python -m dpmpbkit push --spine 2.5 --offset -1 --controller dpmpb "
-                "--model data/models/ours.pt data/models/ours_member1.pt data/models/ours_member2.pt --pb-online "
-                "--online-epochs 10 --pb-prior 0.02 --trials 3")
+                "JSON", "python -m dpmpbkit push --spine 2.5 --offset -1 --design ours --trials 3   # E9's design, "
+                "with its validity gate\n  python -m dpmpbkit push --controller dpmpb --model data/models/proposed.pt "
+                "--pb-state 0,0")
     push_options(p, True, "save the raw trajectories (.npz)")
 
-    p = command("render", "film one push trial (the first trial of push with the same options) as an animated GIF: "
+    p = command("render", "film one push trial (the first trial of push with the same options) as a GIF or MP4: "
                 "the push arrow, the ZMP in the support polygon, z_x and theta_ref strips, E_z",
                 "python -m dpmpbkit render --controller dpmpb --model data/models/proposed.pt --pb-state 0,0 "
                 "--out push.gif")
-    push_options(p, False, "the clip to write (.gif)")
+    push_options(p, False, "the clip to write: .gif (animated GIF) or .mp4 (H.264), by the suffix")
 
     p = command("export-mjcf", "write the robot in one body state as an MJCF file (the settled standing state as "
                 "keyframe 'standing'), for python -m mujoco.viewer --mjcf FILE",

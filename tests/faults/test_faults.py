@@ -54,6 +54,9 @@ def work(tmp_path_factory, params_dict):
     (["--out", "no/such/folder/rec.npz"], "cannot write there"),
     (["--controller", "dpmpb", "--model", "missing.pt", "--pb-online"], "model file missing.pt does not exist"),
     (["--controller", "pd", "--kp", "0.01"], "needs both --kp and --kd"),
+    (["--design", "best"], "--design best: unknown design; choose one of none, pd_tuned, "),
+    (["--design", "ours", "--model", "m.pt"], "--design ours is a whole controller: leave out --model"),
+    (["--design", "ours"], "data/models/ours.pt does not exist"),
 ])
 def test_bad_push_options_are_one_line_errors_and_write_nothing(work, flags, says):
     before = set(os.listdir(work))

@@ -89,3 +89,22 @@ def test_bad_controller_arguments_are_clear_errors(tiny):
 def test_the_ensemble_benchmark_names_the_pipeline_files_it_lacks(tiny):
     code, _, err = run("bench", "ensemble", cwd=tiny)
     assert code == 2 and "data/models/ours_member1.pt" in err and "make repro" in err
+
+
+def test_a_cold_numba_cache_is_announced_in_one_line(tmp_path, monkeypatch):
+    import importlib.util
+    import types
+
+    from dpmpbkit.cli import compile_notice
+
+    for name in ("kernels", "loss"):
+        (tmp_path / f"{name}.py").write_text("")
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda module: types.SimpleNamespace(origin=str(tmp_path / f"{module.rsplit('.', 1)[1]}.py")))
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    notice = compile_notice()
+    assert notice and "\n" not in notice and "python -m dpmpbkit compile" in notice
+    (tmp_path / "__pycache__").mkdir()
+    for name in ("kernels", "loss"):
+        (tmp_path / "__pycache__" / f"{name}._f-1.py311.nbi").write_text("")
+    assert compile_notice() is None

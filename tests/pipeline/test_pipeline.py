@@ -193,6 +193,43 @@ def test_the_summary_holds_the_headline_numbers(pipeline):
     assert summary["claims"]["measured"] >= 10 and 0 <= summary["claims"]["held"] <= summary["claims"]["measured"]
 
 
+def test_a_design_object_gives_e9s_numbers_at_an_e9_state(pipeline):
+    """controllers.load("ours" ...) at E9's first grid state, with E9's online and trial seeds,
+    gives the numbers E9 wrote there (one code path: E9 runs its designs through these objects)."""
+    from dpmpbkit import controllers
+    from dpmpbkit.analysis.metrics import push_metrics
+    from dpmpbkit.config import load_params
+    from dpmpbkit.loops import push_test
+    from dpmpbkit.robot import TENSION, BodyState
+    from dpmpbkit.seeding import stream_seed
+
+    p = load_params(pipeline / "params.yaml")
+    state = json.loads((pipeline / "metrics/generalisation_states.json").read_text())["states"][0]
+    body = BodyState(state["spine_deg"], state["offset_deg"], 0.0, p.collect.shoe)
+    trials = stream_seed(p.seed, "generalisation_push", 0)
+    for name in ("ours", "ours_pd_fallback", "pd_tuned", "none"):
+        design = controllers.load(name, p, pipeline / "data/models", pipeline / "metrics/control_setup.json")
+        factory = design.at(body, p.seed)
+        m = push_metrics(push_test(p.robot, p.shoes, p.push, body, factory, p.push.force_n, p.generalisation.trials,
+                                   p.push.steps, trials), TENSION)
+        run = name if name in controllers.BASELINES else f"{name}_online"
+        assert m["E_z"] == state["runs"][run]["E_z"] and m["falls"] == state["runs"][run]["falls"], name
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    cli = [sys.executable, "-m", "dpmpbkit"]
+    out = subprocess.run(cli + ["push", "--design", "ours_pd_fallback", "--trials", "1", "--steps", "2", "--quiet"],
+                         cwd=pipeline, capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    info = json.loads(out.stdout)
+    assert info["design"] == "ours_pd_fallback" and info["gate"] and info["fallback"] == "pd_tuned"
+    out = subprocess.run(cli + ["push", "--design", "ours", "--controller", "pd"], cwd=pipeline, capture_output=True,
+                         text=True, env=env)
+    assert out.returncode == 2 and "leave out --controller" in out.stderr
+    out = subprocess.run(cli + ["render", "--design", "pd_tuned", "--steps", "2", "--out", "pd.mp4"], cwd=pipeline,
+                         capture_output=True, text=True, env=env)
+    assert out.returncode == 0 and (pipeline / "pd.mp4").read_bytes()[4:8] == b"ftyp", out.stderr
+    (pipeline / "pd.mp4").unlink()
+
+
 def test_the_readmes_dvc_views_print_the_metrics_they_promise(pipeline):
     """Every `dvc metrics show` / `dvc exp show` line of the README's DVC block, run on the
     reproduced small pipeline: each prints the summary's metrics (columns and numbers)."""

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 
 from conftest import PARAMS
-from dpmpbkit.analysis.clips import compose_clip, gif_bytes
+from dpmpbkit.analysis.clips import check_video_path, clip_bytes, compose_clip, gif_bytes
 from dpmpbkit.control import HoldController
 from dpmpbkit.loops.render import film_push
 from dpmpbkit.robot import BodyState
@@ -35,6 +35,34 @@ def test_a_filmed_push_shows_the_arrow_only_while_the_push_acts():
     assert images[0].size == (160, 120 + int(0.55 * 120))
     data = gif_bytes(images, SMALL.fps, SMALL.gif_colors)
     assert data[:6] == b"GIF89a" and gif_bytes(images, SMALL.fps, SMALL.gif_colors) == data
+    video = clip_bytes(images, SMALL.fps, SMALL.gif_colors, ".mp4")
+    assert video[4:8] == b"ftyp" and clip_bytes(images, SMALL.fps, SMALL.gif_colors, ".mp4") == video
+    _check_mp4_decodes(video, len(images), images[0].size)
+
+
+def _check_mp4_decodes(video: bytes, n_frames: int, size) -> None:
+    import os
+    import tempfile
+
+    import imageio_ffmpeg
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "c.mp4")
+        with open(path, "wb") as fh:
+            fh.write(video)
+        reader = imageio_ffmpeg.read_frames(path)
+        meta = reader.__next__()
+        frames = sum(1 for _ in reader)
+    w, h = size
+    assert tuple(meta["size"]) == (w + w % 2, h + h % 2) and frames == n_frames
+
+
+def test_a_clip_of_an_unknown_format_is_a_one_line_error():
+    import pytest
+
+    assert check_video_path("a.MP4") == ".mp4" and check_video_path("b.gif") == ".gif"
+    with pytest.raises(ValueError, match=r"--out clip.avi: a clip is written as .gif or .mp4"):
+        check_video_path("clip.avi")
 
 
 def test_the_exported_mjcf_loads_and_stands_from_its_keyframe(tmp_path):

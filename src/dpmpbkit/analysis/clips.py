@@ -90,6 +90,51 @@ def compose_clip(clip, label: str, period_s: float, strip_height: int | None = N
     return images
 
 
+VIDEO_FORMATS = (".gif", ".mp4")  # what a clip can be written as, chosen by the file's suffix
+
+
+def check_video_path(path: str) -> str:
+    """The suffix of a clip's path (one of VIDEO_FORMATS), or a ValueError naming the choices."""
+    from pathlib import Path
+
+    suffix = Path(path).suffix.lower()
+    if suffix not in VIDEO_FORMATS:
+        raise ValueError(f"--out {path}: a clip is written as {' or '.join(VIDEO_FORMATS)} (name it so)")
+    return suffix
+
+
+def clip_bytes(images: list, fps: float, colors: int, suffix: str) -> bytes:
+    """The clip as an animated GIF or an H.264 MP4, by ``suffix``."""
+    return mp4_bytes(images, fps) if check_video_path(f"clip{suffix}") == ".mp4" else gif_bytes(images, fps, colors)
+
+
+def mp4_bytes(images: list, fps: float) -> bytes:
+    """An H.264 MP4 (yuv420p, plays in browsers) of PIL images at ``fps``, through the ffmpeg binary
+    that imageio-ffmpeg ships in its wheel; bit-exact flags, so equal frames give equal bytes."""
+    import os
+    import tempfile
+
+    import imageio_ffmpeg
+    import numpy as np
+
+    w, h = images[0].size
+    w2, h2 = w + w % 2, h + h % 2  # yuv420p needs even sides: pad with white
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "clip.mp4")
+        writer = imageio_ffmpeg.write_frames(path, (w2, h2), fps=fps, codec="libx264", pix_fmt_out="yuv420p",
+                                             macro_block_size=1, quality=None,
+                                             output_params=["-fflags", "+bitexact", "-flags:v", "+bitexact",
+                                                            "-crf", "20", "-threads", "1"])
+        writer.send(None)
+        for image in images:
+            frame = np.full((h2, w2, 3), 255, dtype=np.uint8)
+            frame[:h, :w] = np.asarray(image.convert("RGB"))
+            writer.send(frame)
+        writer.close()
+        with open(path, "rb") as fh:
+            return fh.read()
+
+
 def gif_bytes(images: list, fps: float, colors: int) -> bytes:
     """An animated GIF (looping, one adaptive palette per frame) of PIL images at ``fps``."""
     from PIL import Image

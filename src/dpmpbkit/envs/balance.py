@@ -6,12 +6,21 @@ mean ZMP there is z^ref), then is pushed (force, link, duration; at a seeded pha
 the first control period unless ``options["push_phase_s"]`` says otherwise) and the
 agent chooses theta_ref every control period for ``push.steps`` steps.
 
-* observation: s = (z, f, l), 26 values (ZMP m, 12 muscle tensions N, 12 muscle lengths m);
-* action: theta_ref (rad), one value in the collection's bounds ``collect.theta_*_rad``;
+* observation: s = (z, f, l), 26 values (ZMP m, 12 muscle tensions N, 12 muscle lengths m),
+  in honest bounds (:func:`state_bounds`: what the sensors can read); with
+  ``normalize_obs=True`` mapped linearly from those bounds to [-1, 1];
+* action: one value in [-1, 1] (the convention of Gymnasium and stable-baselines3), mapped
+  linearly to theta_ref in the collection's bounds ``collect.theta_min_rad`` ..
+  ``theta_max_rad`` (-1 -> theta_min, 0 -> their middle, 1 -> theta_max); ``info["theta_ref"]``
+  is the command applied (rad). :meth:`BalanceEnv.action_of` maps a theta_ref back;
 * reward: -|z_x - z_x^ref| (m), so the return is -E_z of the paper's push tests while the
   robot stands; a fall ends the episode (``terminated``) and costs the ZMP bound for every
   step left, as E_z counts it;
-* info: ``E_z`` so far (m), ``z_ref`` (m), ``fell``, ``body_state``, ``step``.
+* info: ``E_z`` so far (m), ``z_ref`` (m), ``fell``, ``body_state``, ``step``, ``theta_ref`` (rad),
+  ``s`` (the reading in SI units, before clipping and normalising); at reset also
+  ``standing``, the readings of the standing steps (what a controller's ``record`` gets).
+  :class:`DesignAgent` runs any of the study's controllers (:mod:`dpmpbkit.controllers`) in the
+  environment through them.
 
 Edges: ``step`` after the episode ended (terminated or truncated) raises RuntimeError until
 the next ``reset``; an action must have the action space's shape (1,), a numeric dtype and
@@ -30,11 +39,30 @@ from gymnasium import spaces
 
 from ..analysis.metrics import ZMP_BOUND_M
 from ..config import ConfigError, Params, load_params, replace_checked
-from ..robot import N_MUSCLES, N_ZMP, ZMP, BodyState, Humanoid, check_body_state, check_link
+from ..robot import N_MUSCLES, N_ZMP, PAD_X, ZMP, BodyState, Humanoid, check_body_state, check_link
+from ..robot import kept
+from ..robot.mjcf import FOOT_HALF_WIDTH_Y, PAD_Y
 
 # reset option -> the params.yaml key whose rule it meets
 PUSH_OPTIONS = {"force_n": "force_n", "duration_s": "duration_s", "link": "link"}
 ANGLE_OPTIONS = ("spine_deg", "offset_deg", "elbow_deg")
+
+
+def state_bounds(humanoid: Humanoid) -> tuple[np.ndarray, np.ndarray]:
+    """What s = (z, f, l) can read, (low, high): the ZMP within the sole pads' reach plus 6 cm
+    (the feet may slide after a push); tensions in [0, the muscles' maximum] (pull-only
+    actuators, force-limited); lengths within the robot's muscle-length map over the ankle's
+    pitch range, widened by 3 cm for roll; each widened by 5 standard deviations of its
+    sensor noise. Readings outside (a robot falling over) are clipped into them."""
+    noise, robot = humanoid.params.noise, humanoid.params
+    reach = max(max(abs(x) for x in PAD_X), FOOT_HALF_WIDTH_Y + max(abs(y) for y in PAD_Y))
+    z = np.full(N_ZMP, reach + 0.06 + 5 * noise.zmp_m)
+    _, _, lengths = kept.compiled(humanoid.xml)
+    low = np.concatenate([-z, np.full(N_MUSCLES, -5 * noise.tension_n),
+                          lengths.min(axis=0) - 0.03 - 5 * noise.length_m])
+    high = np.concatenate([z, np.full(N_MUSCLES, robot.muscle_max_tension_n + 5 * noise.tension_n),
+                           lengths.max(axis=0) + 0.03 + 5 * noise.length_m])
+    return low, high
 
 
 def _number(name: str, value) -> float:
@@ -49,30 +77,35 @@ class BalanceEnv(gym.Env):
     ``reset(seed=..., options={...})`` options (all optional): ``spine_deg``,
     ``offset_deg``, ``elbow_deg``, ``shoe``, ``force_n``, ``link``, ``duration_s``,
     ``push_phase_s``. Without them the episode uses ``params.push`` at the body state
-    given to the constructor.
+    given to the constructor. ``normalize_obs``: observations in [-1, 1] (module docstring).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
 
     def __init__(self, params: Params | str = "params.yaml", spine_deg: float = 0.0, offset_deg: float = 0.0,
-                 elbow_deg: float = 0.0, shoe: str | None = None, render_mode: str | None = None):
+                 elbow_deg: float = 0.0, shoe: str | None = None, render_mode: str | None = None,
+                 normalize_obs: bool = False):
         self.params = load_params(params) if isinstance(params, str) else params
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode {render_mode!r}: only 'rgb_array' (or None)")
         self.render_mode = render_mode
+        if shoe is not None and shoe not in self.params.shoes:
+            raise ValueError(f"shoe {shoe!r}: not one of {sorted(self.params.shoes)}")
         self.defaults = {"spine_deg": spine_deg, "offset_deg": offset_deg, "elbow_deg": elbow_deg,
                          "shoe": shoe or self.params.collect.shoe, "force_n": self.params.push.force_n,
                          "link": self.params.push.link, "duration_s": self.params.push.duration_s,
                          "push_phase_s": None}
         c = self.params.collect
-        self.action_space = spaces.Box(np.float32(c.theta_min_rad), np.float32(c.theta_max_rad), shape=(1,),
-                                       dtype=np.float32)
-        # what the sensors can read: the ZMP within 1 m, tensions up to twice the muscles' maximum
-        # (noise and impacts), lengths within 2 m; readings are clipped into it
-        high_f = 2.0 * self.params.robot.muscle_max_tension_n
-        low = np.concatenate([np.full(N_ZMP, -1.0), np.full(N_MUSCLES, -high_f), np.zeros(N_MUSCLES)])
-        high = np.concatenate([np.full(N_ZMP, 1.0), np.full(N_MUSCLES, high_f), np.full(N_MUSCLES, 2.0)])
-        self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+        self.theta_bounds = (float(c.theta_min_rad), float(c.theta_max_rad))
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        probe = Humanoid(self.params.robot, self.params.shoes, BodyState(0.0, 0.0, 0.0, self.defaults["shoe"]), seed=0)
+        self.state_low, self.state_high = state_bounds(probe)  # the sensors' range, in SI units
+        self.normalize_obs = bool(normalize_obs)
+        if self.normalize_obs:
+            self.observation_space = spaces.Box(-1.0, 1.0, shape=(len(self.state_low),), dtype=np.float32)
+        else:
+            self.observation_space = spaces.Box(self.state_low.astype(np.float32), self.state_high.astype(np.float32),
+                                                dtype=np.float32)
         self.metadata = dict(self.metadata, render_fps=1.0 / self.params.robot.control_period_s)
         self.humanoid = None
         self._camera = None
@@ -92,17 +125,18 @@ class BalanceEnv(gym.Env):
             self._camera.close()
             self._camera = None
         obs = self.humanoid.reset()
-        standing = []
+        standing_s = []
         for _ in range(push.standing_steps):
-            standing.append(obs[ZMP])
+            standing_s.append(obs)
             obs = self.humanoid.step(0.0)
-        self.z_ref = np.mean(standing, axis=0)
+        self.z_ref = np.mean([x[ZMP] for x in standing_s], axis=0)
         phase = o["push_phase_s"]
         if phase is None:
             phase = float(self.np_random.uniform(0.0, push.max_push_delay_s))
         self.humanoid.schedule_push(push.force_n, push.duration_s, (1.0, 0.0, 0.0), phase, push.link)
-        self.t, self.e_z, self.fell, self.ended = 0, 0.0, False, False
-        return self._observation(obs), self._info()
+        self.t, self.e_z, self.fell, self.ended, self.theta_ref = 0, 0.0, False, False, 0.0
+        self.s = np.asarray(obs, dtype=float).copy()
+        return self._observation(obs), {**self._info(), "standing": [np.asarray(x, dtype=float) for x in standing_s]}
 
     def _checked(self, o: dict):
         """The options ``o`` checked in place (angles and phase as floats); returns the push
@@ -131,8 +165,21 @@ class BalanceEnv(gym.Env):
         return push
 
     def _observation(self, obs) -> np.ndarray:
-        space = self.observation_space
-        return np.clip(np.nan_to_num(obs), space.low, space.high).astype(np.float32)
+        s = np.clip(np.nan_to_num(obs), self.state_low, self.state_high)
+        if self.normalize_obs:
+            s = 2.0 * (s - self.state_low) / (self.state_high - self.state_low) - 1.0
+        return np.clip(s, self.observation_space.low, self.observation_space.high).astype(np.float32)
+
+    def theta_ref_of(self, action) -> float:
+        """theta_ref (rad) of a normalised action in [-1, 1] (clipped into it)."""
+        low, high = self.theta_bounds
+        a = float(np.clip(np.asarray(action, dtype=np.float64).reshape(-1)[0], -1.0, 1.0))
+        return low + 0.5 * (a + 1.0) * (high - low)
+
+    def action_of(self, theta_ref: float) -> np.ndarray:
+        """The normalised action that commands ``theta_ref`` (rad; clipped into the bounds)."""
+        low, high = self.theta_bounds
+        return np.array([np.clip(2.0 * (theta_ref - low) / (high - low) - 1.0, -1.0, 1.0)], dtype=np.float32)
 
     def step(self, action):
         if self.humanoid is None:
@@ -145,8 +192,9 @@ class BalanceEnv(gym.Env):
                              f"(got shape {a.shape}, dtype {a.dtype})")
         if not np.isfinite(a).all():
             raise ValueError(f"action {action!r}: must be finite")
-        u = float(np.clip(a.astype(np.float64)[0], self.action_space.low[0], self.action_space.high[0]))
+        u = self.theta_ref_of(a)
         obs = self.humanoid.step(u)
+        self.theta_ref, self.s = u, np.asarray(obs, dtype=float).copy()
         self.t += 1
         steps = self.params.push.steps
         if self.humanoid.fallen:
@@ -161,7 +209,7 @@ class BalanceEnv(gym.Env):
 
     def _info(self) -> dict:
         return {"E_z": self.e_z, "z_ref": self.z_ref.copy(), "fell": self.fell, "body_state": self.body.name,
-                "step": self.t}
+                "step": self.t, "theta_ref": self.theta_ref, "s": self.s.copy()}
 
     def render(self):
         if self.render_mode != "rgb_array" or self.humanoid is None:
@@ -176,3 +224,25 @@ class BalanceEnv(gym.Env):
         if self._camera is not None:
             self._camera.close()
             self._camera = None
+
+
+class DesignAgent:
+    """One of the study's controllers acting in a :class:`BalanceEnv`: ``factory`` makes a
+    controller per episode (e.g. ``controllers.load("pd_tuned", params).at(body, seed)``; a
+    learned design's p belongs to one body state). ``reset(info)`` after ``env.reset``: the
+    controller meets the standing steps as in ``push_test``; ``act(info)`` gives the env's
+    normalised action for the latest reading."""
+
+    def __init__(self, env: BalanceEnv, factory):
+        self.env, self.factory, self.controller = env, factory, None
+
+    def reset(self, info: dict) -> None:
+        self.controller = self.factory()
+        self.controller.reset(info["z_ref"])
+        for s in info["standing"]:
+            self.controller.record(s, 0.0)
+
+    def act(self, info: dict) -> np.ndarray:
+        if self.controller is None:
+            raise RuntimeError("DesignAgent.reset(info) first, with the info of env.reset")
+        return self.env.action_of(float(self.controller.act(info["s"])))

@@ -21,15 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import controllers
 from ..analysis.metrics import clearly_below, push_metrics
 from ..config import (CollectParams, ControlParams, GeneralisationParams, OnlineParams, PushParams, RobotParams,
-                      ShoeParams, design_settings)
-from ..control import (GradientBalanceController, HoldController, PDController, PulseCheck, ValidityGate,
-                       balance_controller_factory)
-from ..io import read_json, write_json
-from ..loops import online_end_points, push_test
-from ..model import TrainedModel, trained_online_adapter
-from ..robot import ROBOT_NAME, STATE_LAYOUT, TENSION, BodyState, Humanoid, nearest_state_index
+                      ShoeParams)
+from ..io import write_json
+from ..loops import push_test
+from ..robot import TENSION, BodyState, Humanoid, nearest_state_index
 from ..seeding import stream_seed
 
 _CONTEXT: dict = {}  # what every body state's job needs (set before the worker processes fork)
@@ -66,38 +64,18 @@ def standing_z_error(models, pbs, robot: RobotParams, shoes, body: BodyState, st
     return {"bias_m": float(err.mean()), "rms_m": float(np.sqrt(np.mean(err ** 2)))}
 
 
-def pulse_reference(trained, robot: RobotParams, shoes, control: ControlParams, standing_steps: int,
-                    pulse_rad: float, seed: int) -> np.ndarray:
-    """The model's predicted z_x response (m) to a one-step pulse of ``pulse_rad``, averaged over
-    its trained body states with their trained p, each from ``standing_steps`` steps standing
-    there (as before a push): the reference of the validity gate's pulse criterion."""
-    responses = []
-    for k, body in enumerate(trained.body_states):
-        humanoid = Humanoid(robot, shoes, body, seed=stream_seed(seed, "generalisation_pulse", k))
-        controller = GradientBalanceController(trained.model, trained.pb[k], control, STATE_LAYOUT)
-        s = humanoid.reset()
-        for _ in range(standing_steps):
-            controller.record(s, 0.0)
-            s = humanoid.step(0.0)
-        responses.append(controller.pulse_response(s, pulse_rad))
-    return np.mean(responses, axis=0)
+@dataclass(frozen=True)
+class _StudyParams:
+    """The sections of params.yaml a design is built from (``controllers.load`` reads these)."""
 
-
-def _controller(models, pbs, control: ControlParams, pulse: PulseCheck | None, g: GeneralisationParams,
-                collect: CollectParams, gates: list, fallback=None):
-    """A factory of DPMPB controllers (one model, or an ensemble); with ``pulse``, inside the
-    validity gate, which hands over to ``fallback()`` (a baseline's factory) where it holds, if one is given."""
-    balance = balance_controller_factory(models, pbs, control, STATE_LAYOUT)
-
-    def make():
-        inner = balance()
-        if pulse is None:
-            return inner
-        wrapped = ValidityGate(inner, g.gate_threshold_m, g.gate_window, collect.theta_min_rad, collect.theta_max_rad,
-                               g.gate_latch, pulse=pulse, fallback=None if fallback is None else fallback())
-        gates.append(wrapped)
-        return wrapped
-    return make
+    seed: int
+    robot: RobotParams
+    shoes: dict
+    collect: CollectParams
+    online: OnlineParams
+    control: ControlParams
+    push: PushParams
+    generalisation: GeneralisationParams
 
 
 def online_spread(ends, members: int) -> float:
@@ -124,21 +102,16 @@ def _state_job(job: tuple[int, float, float]) -> dict:
         return push_metrics(push_test(robot, shoes, push, body, factory, push.force_n, g.trials, push.steps,
                                       trial_seed), TENSION)
 
-    period = robot.control_period_s
-    kp, kd = c["pd_gains"]
-    baselines = {"none": None, "pd_tuned": lambda: PDController(kp, kd, period)}  # the gate's fallbacks
-    row = {"spine_deg": spine, "offset_deg": offset, "runs": {"none": pushed(HoldController),
-                                                               "pd_tuned": pushed(baselines["pd_tuned"])},
+    baselines = c["baselines"]
+    row = {"spine_deg": spine, "offset_deg": offset, "runs": {name: pushed(d.factory()) for name, d in baselines.items()},
            "standing_z_error": {}, "online_pb": {}, "online_spread": {}, "online_falls": {}, "trained": {}}
     online: dict[tuple, tuple] = {}  # per model(s) (end points, falls): the designs sharing them share online p
     standing: dict[tuple, dict] = {}  # per (model(s), kind of p): and their standing error
-    for name, (trained, pulse, fallback) in c["designs"].items():
-        runs, models = tuple(t.run for t in trained), [t.model for t in trained]
-        design_control, adaptation, weight = design_settings(g, runs[0], control, online_params)
+    for name, design in c["designs"].items():
+        trained, runs, models = design.trained, design.runs, [t.model for t in design.trained]
         if runs not in online:
-            seeds = [stream_seed(c["seed"], "generalisation_online", index, r) for r in range(g.online_repeats)]
-            online[runs] = online_end_points(lambda: trained_online_adapter(trained, adaptation, weight), body,
-                                             seeds, adaptation.control_steps, robot, shoes, collect)
+            online[runs] = design.adapt(body, [stream_seed(c["seed"], "generalisation_online", index, r)
+                                               for r in range(g.online_repeats)])
         ends, falls = online[runs]
         row["online_pb"][name] = ends.tolist()  # an ensemble's: the members' p one after the other
         row["online_falls"][name] = int(falls)
@@ -146,10 +119,10 @@ def _state_job(job: tuple[int, float, float]) -> dict:
         grid = trained[0].grid
         near = nearest_state_index(grid, (spine, offset))
         row["trained"][name] = bool(np.allclose(grid[near], (spine, offset)))
-        for kind, pbs in (("online", ends[0].reshape(len(trained), -1)), ("nearest", [t.pb[near] for t in trained])):
+        for kind, pbs in (("online", ends[0].reshape(len(trained), -1)), ("nearest", design.nearest_pb(body))):
             gates: list = []
-            m = pushed(_controller(models, pbs, design_control, pulse, g, collect, gates, baselines[fallback]))
-            if pulse is not None:
+            m = pushed(design.factory(pbs, gates))
+            if design.pulse is not None:
                 m["gate_held_steps"] = int(sum(x.held_steps for x in gates))
                 m["gate_clipped_steps"] = int(sum(x.clipped_steps for x in gates))
                 m["gate_pulse_correlation"] = float(np.mean([c for x in gates for c in x.pulse_correlations]))
@@ -205,21 +178,14 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     g = generalisation
-    tuned = read_json(control_setup_path)["pd_tuned"]
-    runs = dict.fromkeys(r for d in g.designs.values() for r in d.runs)  # in the order of the designs
-    models = {run: TrainedModel.load(Path(model_dir) / f"{run}.pt", ROBOT_NAME, robot.control_period_s) for run in runs}
-    for d in g.designs.values():
-        for member in d.members:
-            if not np.array_equal(models[member].grid, models[d.run].grid):
-                raise ValueError(f"ensemble member {member} was trained on other body states than {d.run}")
-    references = {d.runs: np.mean([pulse_reference(models[r], robot, shoes, control, push.standing_steps,
-                                                   g.gate_pulse_rad, seed) for r in d.runs], axis=0)
-                  for d in g.designs.values() if d.gate}  # an ensemble's: its members' mean response
-    designs = {name: ([models[r] for r in d.runs], PulseCheck(references[d.runs], g.gate_pulse_rad,
-                                                                 g.gate_pulse_min_correlation)
-                      if d.gate else None, d.fallback) for name, d in g.designs.items()}
+    params = _StudyParams(seed, robot, shoes, collect, online, control, push, generalisation)
+    models: dict = {}  # every model loaded once, the gate's references computed once per model set
+    references: dict = {}
+    designs = {name: controllers.load(name, params, model_dir, control_setup_path, models, references)
+               for name in g.designs}
+    baselines = {name: controllers.load(name, params, model_dir, control_setup_path) for name in controllers.BASELINES}
     _CONTEXT.update(seed=seed, robot=robot, shoes=shoes, collect=collect, online=online, control=control, push=push,
-                    g=g, designs=designs, pd_gains=(tuned["kp"], tuned["kd"]))
+                    g=g, designs=designs, baselines=baselines)
     jobs = [(i, sp, off) for i, (sp, off) in enumerate((sp, off) for sp in g.spine_pitch_deg
                                                        for off in g.ankle_offset_deg)]
     bar = tqdm(total=len(jobs), desc="E9 body states", disable=not progress)
@@ -235,7 +201,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
                 states.append(row)
                 bar.update(1)
     bar.close()
-    trained_states = {name: trained[0].grid.tolist() for name, (trained, _, _) in designs.items()}
+    trained_states = {name: d.trained[0].grid.tolist() for name, d in designs.items()}
     return GeneralisationResult(states, summarise(states), trained_states,
                                 (tuple(g.spine_pitch_deg), tuple(g.ankle_offset_deg)),
                                 {runs[0]: ref.tolist() for runs, ref in references.items()},
