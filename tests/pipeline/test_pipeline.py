@@ -75,7 +75,8 @@ def pipeline(params_dict, tmp_path_factory):
 
 def test_every_stage_writes_its_outputs(pipeline):
     for fig in ("sim_collect", "sim_pb_map", "sim_pb", "sim_control1", "sim_control2", "sim_control3",
-                "act_pb", "act_control", "sim_generalisation", "sim_generalisation_bias", "sim_control_rate"):
+                "act_pb", "act_control", "sim_generalisation", "sim_generalisation_nearest", "sim_generalisation_bias",
+                "sim_control_rate"):
         assert (pipeline / f"figures/{fig}.png").stat().st_size > 5_000, fig
     for run in PARAMS.train_runs:
         assert (pipeline / f"data/models/{run}.pt").exists()
@@ -186,9 +187,69 @@ def test_a_forced_rerun_leaves_every_byte_as_it_was(pipeline):
 
 def test_the_summary_holds_the_headline_numbers(pipeline):
     summary = json.loads((pipeline / "metrics/summary.json").read_text())
-    assert set(summary) == {"collect_falls", "mse_1step", "E5_E_z_m", "E9_ratio_to_none", "E10_E_z_integral_ms", "claims"}
-    assert set(summary["collect_falls"]) == set(PARAMS.collect.methods)
+    assert set(summary) == {"E1", "E2", "E5", "E9", "E10", "claims"}
+    assert set(summary["E1"]["collection_falls"]) == set(PARAMS.collect.methods)
+    assert set(summary["E10"]["E_z_integral_m_s"]) == {rate_name(p) for p in PARAMS.control_rate.periods_s}
     assert summary["claims"]["measured"] >= 10 and 0 <= summary["claims"]["held"] <= summary["claims"]["measured"]
+
+
+def test_a_design_object_gives_e9s_numbers_at_an_e9_state(pipeline):
+    """controllers.load("ours" ...) at E9's first grid state, with E9's online and trial seeds,
+    gives the numbers E9 wrote there (one code path: E9 runs its designs through these objects)."""
+    from dpmpbkit import controllers
+    from dpmpbkit.analysis.metrics import push_metrics
+    from dpmpbkit.config import load_params
+    from dpmpbkit.loops import push_test
+    from dpmpbkit.robot import TENSION, BodyState
+    from dpmpbkit.seeding import stream_seed
+
+    p = load_params(pipeline / "params.yaml")
+    state = json.loads((pipeline / "metrics/generalisation_states.json").read_text())["states"][0]
+    body = BodyState(state["spine_deg"], state["offset_deg"], 0.0, p.collect.shoe)
+    trials = stream_seed(p.seed, "generalisation_push", 0)
+    for name in ("ours", "ours_pd_fallback", "pd_tuned", "none"):
+        design = controllers.load(name, p, pipeline / "data/models", pipeline / "metrics/control_setup.json")
+        factory = design.at(body, p.seed)
+        m = push_metrics(push_test(p.robot, p.shoes, p.push, body, factory, p.push.force_n, p.generalisation.trials,
+                                   p.push.steps, trials), TENSION)
+        run = name if name in controllers.BASELINES else f"{name}_online"
+        assert m["E_z"] == state["runs"][run]["E_z"] and m["falls"] == state["runs"][run]["falls"], name
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    cli = [sys.executable, "-m", "dpmpbkit"]
+    out = subprocess.run(cli + ["push", "--design", "ours_pd_fallback", "--trials", "1", "--steps", "2", "--quiet"],
+                         cwd=pipeline, capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    info = json.loads(out.stdout)
+    assert info["design"] == "ours_pd_fallback" and info["gate"] and info["fallback"] == "pd_tuned"
+    out = subprocess.run(cli + ["push", "--design", "ours", "--controller", "pd"], cwd=pipeline, capture_output=True,
+                         text=True, env=env)
+    assert out.returncode == 2 and "leave out --controller" in out.stderr
+    out = subprocess.run(cli + ["render", "--design", "pd_tuned", "--steps", "2", "--out", "pd.mp4"], cwd=pipeline,
+                         capture_output=True, text=True, env=env)
+    assert out.returncode == 0 and (pipeline / "pd.mp4").read_bytes()[4:8] == b"ftyp", out.stderr
+    (pipeline / "pd.mp4").unlink()
+
+
+def test_the_readmes_dvc_views_print_the_metrics_they_promise(pipeline):
+    """Every `dvc metrics show` / `dvc exp show` line of the README's DVC block, run on the
+    reproduced small pipeline: each prints the summary's metrics (columns and numbers)."""
+    import re
+    import shlex
+
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(git + ["add", "-A"], cwd=pipeline, check=True)
+    subprocess.run(git + ["commit", "-qm", "small pipeline"], cwd=pipeline, check=True)
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("**Looking at the numbers with DVC**", 1)[1].split("```bash", 1)[1].split("```", 1)[0]
+    views = [line.split("  #")[0].strip() for line in block.splitlines()
+             if line.startswith(("dvc metrics show", "dvc exp show"))]
+    assert len(views) >= 2, block
+    for view in views:
+        out = subprocess.run([sys.executable, "-m", *shlex.split(view)], cwd=pipeline, capture_output=True, text=True,
+                             env=env)
+        assert out.returncode == 0, (view, out.stderr)
+        assert "E5.E_z_m.none" in out.stdout and re.search(r"\b0\.\d{3}", out.stdout), (view, out.stdout[:2000])
 
 
 def _outputs_digest(pipeline):
@@ -221,7 +282,7 @@ def test_a_failed_stage_gets_its_previous_outputs_back(pipeline):
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
     git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
     subprocess.run(git + ["add", "-f", "metrics", "figures"], cwd=pipeline, check=True)
-    subprocess.run(git + ["commit", "-qm", "results"], cwd=pipeline, check=True)
+    subprocess.run(git + ["commit", "-qm", "results", "--allow-empty"], cwd=pipeline, check=True)
     notebook = pipeline / "notebooks" / "08_summary.ipynb"
     good = notebook.read_text()
     doc = json.loads(good)
