@@ -169,8 +169,12 @@ def main() -> int:
     parser.add_argument("--jobs", type=int, default=2, help="cores to use (1: one stage at a time)")
     parser.add_argument("--record", action="store_true",
                         help="after a run of every stage, write their times into metrics/pipeline_times.json")
+    parser.add_argument("--record-tests", action="store_true",
+                        help="only copy the last whole passing test run's time into metrics/pipeline_times.json")
     args = parser.parse_args()
     jobs = args.jobs
+    if args.record_tests:
+        return record_test_time()
     if jobs < 1:
         print(f"repro.py: --jobs must be >= 1, got {jobs}", file=sys.stderr)
         return 2
@@ -205,6 +209,22 @@ def main() -> int:
     if args.record:
         record_times(todo, nodes, seconds, wall, jobs)
     return subprocess.run(["dvc", "repro"]).returncode
+
+
+def record_test_time() -> int:
+    """The last whole, passing pytest run (tests/conftest.py writes it) into metrics/pipeline_times.json
+    and the README's run-times block; the report stage then renders it (dvc repro)."""
+    from dpmpbkit.io import read_json, write_block, write_json
+    from dpmpbkit.stages.report import run_times_text
+
+    tests, times = LOGS.parent / "test_seconds.json", Path("metrics/pipeline_times.json")
+    if not tests.exists() or not times.exists():
+        print(f"repro.py: needs {tests} (a whole passing `make test`) and {times} (`--record`)", file=sys.stderr)
+        return 2
+    write_json(times, {**read_json(times), **json.loads(tests.read_text())})
+    write_block("README.md", "run-times", run_times_text(Path("metrics")))
+    print(f"the test run's time recorded in {times} and README.md; `dvc repro` renders the report again", flush=True)
+    return 0
 
 
 def record_times(todo: set[str], nodes: list[str], seconds: dict[str, float], wall: float, jobs: int) -> None:
