@@ -25,6 +25,7 @@ from .analysis.claims import METRIC_FILES
 # the largest a push E_z of an unstable closed loop, 2.1 %, and spreads over 5 trials
 # (``*_std``), up to 28 %.
 CROSS_MACHINE_RTOL = 0.05
+TIMINGS = ("metrics/bench.json", "metrics/pipeline_times.json")  # wall times, not results: never compared
 SPREAD_RTOL = 0.5  # for spreads over trials and seeds (names ending in _std or holding "spread")
 
 
@@ -119,7 +120,7 @@ def verify(root: str | Path = ".", rev: str = "HEAD", wrong_pb_states_deg=()) ->
     report = Report()
     committed_metrics, now_metrics = {}, {}
     for path in _git_files(rev, "metrics", root):
-        if path.startswith("metrics/seeds/") or not path.endswith((".json", ".csv")) or path == "metrics/bench.json":
+        if path.startswith("metrics/seeds/") or not path.endswith((".json", ".csv")) or path in TIMINGS:
             continue  # other seeds' kept runs; benchmark timings are not results
         old = _git_show(rev, path, root)
         here = root / path

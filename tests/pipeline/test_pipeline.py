@@ -49,7 +49,9 @@ def pipeline(params_dict, tmp_path_factory):
     """A copy of the project with small params, reproduced as `make repro` does (tools/repro.py: each
     stage its own dvc process, two at a time, then `dvc repro`)."""
     work = tmp_path_factory.mktemp("pipeline")
-    for name in ("dvc.yaml", "notebooks", "src", "tools"):
+    # and what the report stage reads that no stage writes (the claims over seeds, timings)
+    for name in ("dvc.yaml", "notebooks", "src", "tools", "docs/report.template.md", "metrics/claims.md",
+                 "metrics/seeds", "metrics/bench.json", "metrics/pipeline_times.json"):
         src = ROOT / name
         dst = work / name
         dst.parent.mkdir(parents=True, exist_ok=True)
@@ -144,8 +146,9 @@ def test_every_executed_notebook_shows_its_figures(pipeline):
     executed = sorted((pipeline / "outputs/notebooks").glob("*.ipynb"))
     lock = yaml.safe_load((pipeline / "dvc.lock").read_text())["stages"]
     listed = {o["path"] for stage in lock.values() for o in stage.get("outs", []) if o["path"].endswith(".ipynb")}
-    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 25  # 8 trainings
-    for nb in (n for n in executed if n.name != "08_summary.ipynb"):  # the summary is tables only
+    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 26  # 8 trainings
+    # the summary is tables only; the report is Markdown that links the figure files
+    for nb in (n for n in executed if n.name not in ("08_summary.ipynb", "12_report.ipynb")):
         doc = json.loads(nb.read_text())
         images = sum("image/png" in o.get("data", {}) for c in doc["cells"] for o in c.get("outputs", []))
         assert images >= 1, nb.name
