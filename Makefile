@@ -4,7 +4,8 @@
 SHELL := /bin/bash
 VENV := .venv
 PY := $(VENV)/bin/python
-# make repro JOBS=1: one stage at a time; 2: two stages at a time (tools/repro.py)
+# make repro JOBS=1: one stage at a time; 2: two stages at a time (tools/repro.py);
+# RECORD=1: after a run of every stage, their times into metrics/pipeline_times.json and the README
 JOBS ?= 2
 STAMP := $(VENV)/.dpmpbkit-installed
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
@@ -25,7 +26,7 @@ $(STAMP): environment.txt pyproject.toml
 setup: $(STAMP)
 
 repro: setup
-	$(PY) tools/repro.py --jobs $(JOBS)
+	$(PY) tools/repro.py --jobs $(JOBS) $(if $(RECORD),--record)
 	@echo
 	@echo "Figures:            figures/"
 	@ls figures/*.png figures/*.gif
