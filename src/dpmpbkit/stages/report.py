@@ -62,14 +62,15 @@ def bench_table(metrics_dir: Path) -> str:
         return "No benchmark recorded (`python -m dpmpbkit bench control` writes metrics/bench.json)."
     b = json.loads(path.read_text())
     rows = [["5 Hz, N_step 6 (E5)", _g(b["control_ms_median"]), _g(b["control_ms_p90"]),
-             _g(b["reference_ms_median"]), _g(b["speedup"]), _g(b["online_update_ms_median"]), "200"]]
+             _g(b["reference_ms_median"]), _g(b["speedup"]), _g(b["online_update_ms_median"]), "200", "–"]]
     for rate, r in sorted(b.get("rates", {}).items(), key=lambda kv: -kv[1]["period_ms"]):
         for steps, h in sorted(r["horizons"].items(), key=lambda kv: int(kv[0])):
             rows.append([f"{rate}, N_step {steps}", _g(h["control_ms_median"]), _g(h["control_ms_p90"]),
                          _g(h["reference_ms_median"]), _g(h["speedup"]), _g(h["online_update_ms_median"]),
-                         _g(r["period_ms"])])
+                         _g(r["period_ms"]), "yes" if h["fits"] else "**no**"])
     return (_table(["setting", "control step median [ms]", "p90 [ms]", "paper-style reference [ms]", "speed-up",
-                    "online update [ms]", "period [ms]"], rows) + f"\n\nCPU: {cpu_of(b)}; one thread.")
+                    "online update [ms]", "period [ms]", "step p90 + update within half the period"], rows)
+            + f"\n\nCPU: {cpu_of(b)}; one thread.")
 
 
 def stage_times_table(metrics_dir: Path) -> str:
