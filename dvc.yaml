@@ -52,6 +52,7 @@ stages:
         - src/dpmpbkit/robot
         - src/dpmpbkit/seeding.py
         - src/dpmpbkit/stages/__init__.py
+        - src/dpmpbkit/stages/study.py
         - src/dpmpbkit/stages/e1_collect.py
       params:
         - seed
@@ -92,6 +93,7 @@ stages:
       - src/dpmpbkit/robot
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/study.py
       - src/dpmpbkit/stages/e1_collect.py
     params:
       - seed
@@ -130,6 +132,7 @@ stages:
       - src/dpmpbkit/robot
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/study.py
       - src/dpmpbkit/stages/e1_collect.py
     params:
       - seed
@@ -201,6 +204,7 @@ stages:
         - src/dpmpbkit/robot
         - src/dpmpbkit/seeding.py
         - src/dpmpbkit/stages/__init__.py
+        - src/dpmpbkit/stages/study.py
         - src/dpmpbkit/stages/e2_train.py
         - data/collect/${item.data}.npz
       params:
@@ -311,6 +315,7 @@ stages:
       - src/dpmpbkit/robot
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/study.py
       - src/dpmpbkit/stages/e5_push.py
       - data/models/random.pt
       - data/models/gradual.pt
@@ -632,4 +637,127 @@ stages:
       - figures/push_none.gif:
           cache: false
       - figures/push_dpmpb.gif:
+          cache: false
+
+  # E11: the study on MyoLeg (myo-sim): the same notebooks and stage modules, robot myoleg.
+  myoleg_collect:
+    foreach: ${myoleg_study.collect.methods}
+    do:
+      cmd: >-
+        ${nb} notebooks/01_collect.ipynb outputs/notebooks/myoleg_01_collect_${item}.ipynb
+        -p method ${item} -p robot myoleg -p out_path data/myoleg/collect/${item}.npz
+      deps:
+        - notebooks/01_collect.ipynb
+        - tools/run_notebook.py
+        - src/dpmpbkit/__init__.py
+        - src/dpmpbkit/analysis/__init__.py
+        - src/dpmpbkit/analysis/metrics.py
+        - src/dpmpbkit/analysis/pb_space.py
+        - src/dpmpbkit/analysis/plotting.py
+        - src/dpmpbkit/analysis/tables.py
+        - src/dpmpbkit/config
+        - src/dpmpbkit/control
+        - src/dpmpbkit/data.py
+        - src/dpmpbkit/io.py
+        - src/dpmpbkit/loops
+        - src/dpmpbkit/robot
+        - src/dpmpbkit/seeding.py
+        - src/dpmpbkit/stages/__init__.py
+        - src/dpmpbkit/stages/study.py
+        - src/dpmpbkit/stages/e1_collect.py
+      params:
+        - seed
+        - myoleg
+        - myoleg_study.collect
+      outs:
+        - data/myoleg/collect/${item}.npz
+        - outputs/notebooks/myoleg_01_collect_${item}.ipynb
+
+  myoleg_train:
+    foreach: ${myoleg_study.collect.methods}
+    do:
+      cmd: >-
+        ${nb} notebooks/02_train.ipynb outputs/notebooks/myoleg_02_train_${item}.ipynb
+        -p run ${item} -p robot myoleg -p data_path data/myoleg/collect/${item}.npz
+        -p model_path data/myoleg/models/${item}.pt -p curve_path metrics/curves/myoleg_train_${item}.csv
+      deps:
+        - notebooks/02_train.ipynb
+        - tools/run_notebook.py
+        - src/dpmpbkit/__init__.py
+        - src/dpmpbkit/analysis/__init__.py
+        - src/dpmpbkit/analysis/metrics.py
+        - src/dpmpbkit/analysis/pb_space.py
+        - src/dpmpbkit/analysis/plotting.py
+        - src/dpmpbkit/analysis/tables.py
+        - src/dpmpbkit/config
+        - src/dpmpbkit/data.py
+        - src/dpmpbkit/io.py
+        - src/dpmpbkit/model
+        - src/dpmpbkit/robot
+        - src/dpmpbkit/seeding.py
+        - src/dpmpbkit/stages/__init__.py
+        - src/dpmpbkit/stages/study.py
+        - src/dpmpbkit/stages/e2_train.py
+        - data/myoleg/collect/${item}.npz
+      params:
+        - seed
+        - model
+        - train
+        - train_runs
+        - myoleg_study.train_epochs
+      outs:
+        - data/myoleg/models/${item}.pt
+        - outputs/notebooks/myoleg_02_train_${item}.ipynb
+        - metrics/curves/myoleg_train_${item}.csv:
+            cache: false
+
+  myoleg_push:
+    cmd: >-
+      ${nb} notebooks/05_push.ipynb outputs/notebooks/myoleg_05_push.ipynb -p robot myoleg
+      -p model_dir data/myoleg/models -p record_dir data/myoleg/push -p metrics_path metrics/myoleg_control.json
+      -p derived_path metrics/myoleg_control_setup.json -p figure_e5 figures/myoleg_control1.png
+      -p figure_e6 figures/myoleg_control2.png -p figure_e7 figures/myoleg_control3.png
+    deps:
+      - notebooks/05_push.ipynb
+      - tools/run_notebook.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/model
+      - src/dpmpbkit/names.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/study.py
+      - src/dpmpbkit/stages/e5_push.py
+      - data/myoleg/models/random.pt
+      - data/myoleg/models/gradual.pt
+      - data/myoleg/models/proposed.pt
+    params:
+      - seed
+      - myoleg
+      - online
+      - control
+      - myoleg_study
+    outs:
+      - outputs/notebooks/myoleg_05_push.ipynb
+      - data/myoleg/push
+      - figures/myoleg_control1.png:
+          cache: false
+      - figures/myoleg_control2.png:
+          cache: false
+      - figures/myoleg_control3.png:
+          cache: false
+    metrics:
+      - metrics/myoleg_control.json:
+          cache: false
+      - metrics/myoleg_control_setup.json:
           cache: false

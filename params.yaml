@@ -198,3 +198,70 @@ render:                               # the clips of a push trial (render stage 
   camera_azimuth_deg: 90.0            # looking along +y: the push (+x) goes left to right
   camera_elevation_deg: -10.0
   gif_colors: 128                     # palette per frame: 64 turns the orange arrow brown and the green polygon grey
+
+myoleg:                               # E11: MyoSuite's MyoLeg (myo-sim), standing on its ankle muscles (SPEC 11)
+  model: myolegs                      # myo_sim.load_spec's name: 80 muscles, 75 kg, a rigid torso
+  timestep_s: 0.002                   # the model's own
+  control_period_s: 0.2               # 5 Hz, as our robot's
+  muscle_control_period_s: 0.01       # the muscle-length controller's update (100 Hz, Musashi's low level)
+  command_ramp_s: 0.2                 # the ankle target moves to a new theta_ref over this time
+  stance: {ankle_rad: 0.10, knee_rad: 0.05, hip_rad: 0.0}   # the centre of pressure 5-6 cm ahead of the
+                                      #   ankle, mid-foot (support -3.9 to +16.3 cm): 0.08 rad stood 3.5 cm
+                                      #   ahead, 2 cm from the heel edge, and fell backward at a -1 deg offset
+  held_joints: [hip_flexion, hip_adduction, hip_rotation, knee_angle, mtp_angle]   # held by joint equalities:
+                                      #   whole-body muscle control with one gain oscillates at the knee (SPEC 11)
+  ankle_muscles: [soleus, gasmed, gaslat, tibant, edl, ehl, tibpost, perlong, perbrev, fdl, fhl]   # all 11
+                                      #   muscles crossing each ankle, under the muscle-length controller
+  state_muscles: [soleus, gasmed, gaslat, tibant, tibpost, perlong]   # f and l of s: the paper's six per ankle
+  plantarflexors: [soleus, gasmed, gaslat, tibpost, perlong, perbrev, fdl, fhl]   # a weakness scales their force
+  length_gain_per_m: 400.0            # k_p (kp 50 fell, 100-800 stood; 400: ankle stiffness 5-8 kN m/rad)
+  velocity_gain_s_per_m: 5.0          # k_d (10 fell while settling)
+  baseline_activation: 0.02           # a0
+  excitation_noise: 0.01              # sway: the centre of pressure's std 2-3 mm standing, a person's few mm
+  floor: Barefoot                     # a body state's shoe on MyoLeg: its one foot-floor contact
+  floor_solref: [0.05, 1.0]           # a sole softer than MuJoCo's default 0.02 (the heel pad): with 0.02 a
+                                      #   30 N push leaves the foot rocking heel to toe for seconds
+  settle:                             # after every reset: the pelvis held while the muscles activate, the
+    hold_s: 1.0                       #   ankles damped while the body finds its lean (without this the
+    damped_s: 2.0                     #   release throws it backward at a lean of -5 deg), then free
+    free_s: 1.0
+    ankle_damping_nms_per_rad: 300.0
+  fall_tilt_deg: 30.0                 # torso tilt from its standing orientation that counts as a fall
+  fall_height_m: 0.6                  # pelvis height (0.96 m standing)
+  load_height_m: 0.3                  # a torso load sits this high above the torso's origin (chest height)
+  noise:                              # seeded sensor noise, as our robot's
+    zmp_m: 0.0005
+    tension_n: 0.5
+    length_m: 1.0e-5
+
+myoleg_study:                         # E11: the study on MyoLeg; theta constants scaled by 0.6 from ours
+  collect:                            #   (a -0.025 rad step falls backward on MyoLeg, SPEC 11)
+    methods: [random, gradual, proposed]
+    steps_per_state: 300
+    n_cnt: 50
+    c_diff_rad: 0.00003
+    c_init_diff_rad: 0.0015
+    theta_min_rad: -0.015
+    theta_max_rad: 0.015
+    random_step_rad: 0.015
+    spine_pitch_deg: [-5.0, 0.0, 5.0] # torso lean (hip flexion): the spine's analogue
+    ankle_offset_deg: [-1.0, 0.0, 1.0]  # ankle calibration offset: 1.7 cm/deg of standing CoP, so +-1 deg
+                                      #   keeps it 2-10 cm ahead of the ankle (+-1.5 fell at the corners)
+    shoe: Barefoot
+  push:
+    force_n: 45.0                     # 30 N dies out within 2 s, 60 N leaves the foot rocking, 100 N falls
+    duration_s: 0.2
+    link: torso
+    trials: 5
+    steps: 30
+    body_state_deg: [0.0, 0.0]
+    pd1: [0.0015, 0.0015]             # the paper's PD1 x 0.015 (ours x 0.6)
+    pd2: [0.00045, 0.0015]
+    wrong_pb_states_deg: [[-5.0, -1.0], [5.0, 1.0]]
+    cost_variants: [[0.0, 3.0]]
+    standing_steps: 5
+    max_push_delay_s: 0.2
+    pd_tuning_kp: [-0.5, -0.3, -0.2, -0.1, -0.03, 0.0, 0.03, 0.1]   # both signs: on MyoLeg the usual sign falls
+    pd_tuning_kd: [-0.03, -0.01, 0.0, 0.01, 0.03]
+    pd_tuning_trials: 3
+  train_epochs: 300

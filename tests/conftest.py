@@ -48,18 +48,19 @@ def collect_with(p, method: str, progress: bool = False):
     """E1's collection of the body states of ``p`` with ``method`` (the stage's seed stream)."""
     from dpmpbkit.config import COLLECTION_METHODS
     from dpmpbkit.loops import collect
-    from dpmpbkit.robot import sim_body_states
+    from dpmpbkit.robot import humanoid_kind, sim_body_states
     from dpmpbkit.seeding import collection_key
 
-    return collect(method, sim_body_states(p.collect), p.robot, p.shoes, p.collect, p.seed,
+    return collect(method, sim_body_states(p.collect), humanoid_kind(p.robot, p.shoes), p.collect, p.seed,
                    collection_key(COLLECTION_METHODS.index(method), "sim"), progress=progress)
 
 
 def push_with(p, body, make_controller, force_n, trials, steps, seed):
     """A push test with the robot, shoes and push sections of ``p``."""
     from dpmpbkit.loops import push_test
+    from dpmpbkit.robot import humanoid_kind
 
-    return push_test(p.robot, p.shoes, p.push, body, make_controller, force_n, trials, steps, seed)
+    return push_test(humanoid_kind(p.robot, p.shoes), p.push, body, make_controller, force_n, trials, steps, seed)
 
 
 def standing(shoe: str = "Hard-Bare"):

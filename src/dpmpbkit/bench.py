@@ -36,7 +36,7 @@ def bench_sim(params) -> dict:
 
     from .config import COLLECTION_METHODS
     from .loops import collect
-    from .robot import BodyState, Humanoid, sim_body_states
+    from .robot import BodyState, Humanoid, humanoid_kind, sim_body_states
     from .seeding import collection_key
 
     robot = Humanoid(params.robot, params.shoes, BodyState(0.0, 0.0, 0.0, params.collect.shoe), seed=0)
@@ -50,7 +50,7 @@ def bench_sim(params) -> dict:
     wall = time.perf_counter() - t0
     sim_time = n_control * params.robot.control_period_s
     t0 = time.perf_counter()
-    dataset = collect("proposed", sim_body_states(params.collect), params.robot, params.shoes, params.collect,
+    dataset = collect("proposed", sim_body_states(params.collect), humanoid_kind(params.robot, params.shoes), params.collect,
                       params.seed, collection_key(COLLECTION_METHODS.index("proposed"), "sim"), progress=False)
     collect_wall = time.perf_counter() - t0
     n_states = len(dataset.body_states)
@@ -61,6 +61,34 @@ def bench_sim(params) -> dict:
         "collect_robot_time_s": n_states * params.collect.steps_per_state * params.robot.control_period_s,
         "collect_falls": int(dataset.falls.sum()),
     }
+
+
+def bench_myoleg(params) -> dict:
+    """MyoLeg (E11) on one core: its physics step with the muscle-length controller, real-time
+    factor, and the cost of one E5 push trial (stand up, standing steps, push, steps)."""
+    from .robot import BodyState, myoleg_kind
+
+    kind = myoleg_kind(params.myoleg)
+    body = BodyState(0.0, 0.0, 0.0, params.myoleg.floor)
+    t0 = time.perf_counter()
+    robot = kind(body, 0)
+    robot.reset()
+    first_s = time.perf_counter() - t0  # compile + settle, paid once per process and body state
+    n_control = 100
+    t0 = time.perf_counter()
+    for u in np.clip(np.cumsum(np.random.default_rng(0).uniform(-0.003, 0.003, n_control)), -0.01, 0.01):
+        robot.step(float(u))
+    wall = time.perf_counter() - t0
+    push = params.myoleg_study.push
+    t0 = time.perf_counter()
+    robot = kind(body, 1)
+    robot.reset()
+    robot.schedule_push(push.force_n, push.duration_s, link=push.link)
+    for _ in range(push.standing_steps + push.steps):
+        robot.step(0.0)
+    return {"physics_step_us": wall / (n_control * robot.physics_steps_per_control) * 1e6,
+            "real_time_factor": n_control * params.myoleg.control_period_s / wall, "first_reset_s": first_s,
+            "push_trial_s": time.perf_counter() - t0}
 
 
 def _model_and_states(params, model_path=None):
@@ -82,7 +110,8 @@ def _model_and_states(params, model_path=None):
     if data_path.exists():
         data = Dataset.load(data_path)
     else:
-        data = collect("proposed", sim_body_states(params.collect)[:1], params.robot, params.shoes, params.collect,
+        data = collect("proposed", sim_body_states(params.collect)[:1], humanoid_kind(params.robot, params.shoes),
+                       params.collect,
                        params.seed, collection_key(COLLECTION_METHODS.index("proposed"), "sim"), progress=False)
     if model_path.exists():
         trained = TrainedModel.load(model_path)
@@ -224,6 +253,13 @@ def main(parts: list[str] | None = None) -> int:
             print(f"  collection, proposed    {r['collect_proposed_s']:8.1f} s wall for "
                   f"{r['collect_robot_time_s']:.0f} s of robot time (+ settling after resets), "
                   f"{r['collect_falls']} falls")
+            m = bench_myoleg(params)
+            print("MyoLeg (E11; one core, dt = %.1f ms, muscle-length controller every %.0f ms)"
+                  % (params.myoleg.timestep_s * 1e3, params.myoleg.muscle_control_period_s * 1e3))
+            print(f"  physics step            {m['physics_step_us']:8.1f} us")
+            print(f"  real-time factor        {m['real_time_factor']:8.1f} x")
+            print(f"  first reset             {m['first_reset_s']:8.2f} s (compile and settle; kept per process)")
+            print(f"  one E5 push trial       {m['push_trial_s']:8.2f} s")
         elif part == "control":
             from .io import read_json, write_json
 

@@ -69,11 +69,12 @@ def _cmd_check_params(args) -> int:
 
 
 def _cmd_collect(args) -> int:
+    from .robot import humanoid_kind
     from .stages import e1_collect
 
     p = load_params(args.params)
     _writable(args.out, "--out")
-    result = e1_collect.run(args.method, args.experiment, p.seed, p.robot, p.shoes, p.collect, p.shoe_experiment,
+    result = e1_collect.run(args.method, args.experiment, p.seed, humanoid_kind(p.robot, p.shoes), p.collect, p.shoe_experiment,
                             p.drawn_states,
                             progress=not args.quiet)
     e1_collect.save(result, args.out)
@@ -101,11 +102,11 @@ def _cmd_train(args) -> int:
 def _cmd_push(args) -> int:
     from .analysis.metrics import push_metrics
     from .loops import push_test
-    from .robot import TENSION
+    from .robot import TENSION, humanoid_kind
 
     p, body, factory, info = _push_setup(args)
     push = p.push
-    record = push_test(p.robot, p.shoes, push, body, factory, push.force_n, push.trials, push.steps, p.seed,
+    record = push_test(humanoid_kind(p.robot, p.shoes), push, body, factory, push.force_n, push.trials, push.steps, p.seed,
                        duration_s=push.duration_s, link=push.link, progress=not args.quiet)
     if args.out:
         record.save(args.out)
@@ -153,11 +154,11 @@ def _cmd_render(args) -> int:
     from .analysis.metrics import push_metrics
     from .io import write_bytes
     from .loops.render import film_push
-    from .robot import TENSION
+    from .robot import TENSION, humanoid_kind
 
     suffix = check_video_path(args.out or "")
     p, body, factory, info = _push_setup(args)
-    clip = film_push(p.robot, p.shoes, p.push, p.render, body, factory, p.push.force_n, p.push.steps, p.seed,
+    clip = film_push(humanoid_kind(p.robot, p.shoes), p.push, p.render, body, factory, p.push.force_n, p.push.steps, p.seed,
                      link=p.push.link, duration_s=p.push.duration_s)
     label = {"none": "None (theta_ref held at 0)", "pd": f"PD (K_P {args.kp:g}, K_D {args.kd:g})" if args.kp is not None
              else "PD", "dpmpb": "DPMPB"}[args.controller] + f", {body.label}, {p.push.force_n:g} N"

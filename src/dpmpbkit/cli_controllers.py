@@ -38,7 +38,7 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     from .control import HoldController, PDController, balance_controller_factory
     from .loops import adapt_online
     from .model import TrainedModel, trained_online_adapter
-    from .robot import ROBOT_NAME, BodyState
+    from .robot import ROBOT_NAME, BodyState, humanoid_kind
 
     if kind == "none":
         return HoldController, {"controller": "none"}
@@ -70,7 +70,7 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
         print(notice, file=sys.stderr, flush=True)
     if pb_online:
         adapter = trained_online_adapter(trained, p.online, pb_prior or 0.0)
-        path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, p.robot, p.shoes, p.collect)
+        path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, humanoid_kind(p.robot, p.shoes), p.collect)
         pbs, source = path[-1].reshape(len(trained), -1), f"online in {body.name} ({falls} falls while adapting)"
     factory = balance_controller_factory(models, pbs, control)
     one = len(trained) == 1

@@ -23,7 +23,7 @@ Typical use::
     p = load_params("params.yaml")
     design = controllers.load("ours_pd_fallback", p)
     factory = design.at(BodyState(2.5, -1.0, 0.0, "Hard-Bare"), seed=0)  # adapts p online there first
-    # push_test(p.robot, p.shoes, p.push, body, factory, ...)
+    # push_test(humanoid_kind(p.robot, p.shoes), p.push, body, factory, ...)
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from .control import (GradientBalanceController, HoldController, PDController, P
 from .io import read_json
 from .loops import online_end_points
 from .model import TrainedModel, trained_online_adapter
-from .robot import ROBOT_NAME, STATE_LAYOUT, BodyState, Humanoid, nearest_state_index
+from .robot import STATE_LAYOUT, BodyState, PlantKind, humanoid_kind, nearest_state_index
 from .seeding import stream_seed
 
 BASELINES = ("none", "pd_tuned")
@@ -61,14 +61,14 @@ def tuned_pd_gains(control_setup_path: str | Path) -> tuple[float, float]:
     return float(tuned["kp"]), float(tuned["kd"])
 
 
-def pulse_reference(trained: TrainedModel, robot: RobotParams, shoes, control: ControlParams, standing_steps: int,
+def pulse_reference(trained: TrainedModel, plant: PlantKind, control: ControlParams, standing_steps: int,
                     pulse_rad: float, seed: int) -> np.ndarray:
     """The model's predicted z_x response (m) to a one-step pulse of ``pulse_rad``, averaged over
     its trained body states with their trained p, each from ``standing_steps`` steps standing
     there (as before a push): the reference of the validity gate's pulse criterion."""
     responses = []
     for k, body in enumerate(trained.body_states):
-        humanoid = Humanoid(robot, shoes, body, seed=stream_seed(seed, "generalisation_pulse", k))
+        humanoid = plant(body, stream_seed(seed, "generalisation_pulse", k))
         controller = GradientBalanceController(trained.model, trained.pb[k], control, STATE_LAYOUT)
         s = humanoid.reset()
         for _ in range(standing_steps):
@@ -88,8 +88,7 @@ class Design:
     theta_ref = 0)."""
 
     name: str
-    robot: RobotParams
-    shoes: dict[str, ShoeParams]
+    plant: PlantKind
     collect: CollectParams
     generalisation: GeneralisationParams
     control: ControlParams
@@ -115,7 +114,7 @@ class Design:
         if not self.learned:
             raise ValueError(f"design {self.name!r} has no model whose p could be adapted")
         return online_end_points(lambda: trained_online_adapter(self.trained, self.online, self.prior_weight), body,
-                                 seeds, self.online.control_steps, self.robot, self.shoes, self.collect)
+                                 seeds, self.online.control_steps, self.plant, self.collect)
 
     def nearest_pb(self, body: BodyState) -> list[np.ndarray]:
         """Each model's trained p of the trained state nearest to ``body`` (spine, offset)."""
@@ -129,7 +128,7 @@ class Design:
             return HoldController
         if self.pd_gains is not None:
             kp, kd = self.pd_gains
-            period = self.robot.control_period_s
+            period = self.plant.control_period_s
             return lambda: PDController(kp, kd, period)
         if pbs is None:
             raise ValueError(f"design {self.name!r} needs its p: adapt() online or nearest_pb()")
@@ -158,15 +157,17 @@ class Design:
 
 def load(name: str, params: Params, model_dir: str | Path = "data/models",
          control_setup_path: str | Path = "metrics/control_setup.json", models: dict | None = None,
-         references: dict | None = None) -> Design:
+         references: dict | None = None, plant: PlantKind | None = None) -> Design:
     """The design ``name`` (:func:`names`) built from ``params`` and the pipeline's files.
     ``models`` (run -> TrainedModel) and ``references`` (runs -> the gate's pulse reference)
-    are caches shared between designs (E9 loads every model once)."""
-    g, robot = params.generalisation, params.robot
+    are caches shared between designs (E9 loads every model once); ``plant`` the robot it
+    drives (default: our humanoid of ``params``)."""
+    g = params.generalisation
+    plant = humanoid_kind(params.robot, params.shoes) if plant is None else plant
     known = names(params)
     if name not in known:
         raise ValueError(f"unknown design {name!r}; choose one of {', '.join(known)}")
-    base = dict(robot=robot, shoes=params.shoes, collect=params.collect, generalisation=g)
+    base = dict(plant=plant, collect=params.collect, generalisation=g)
     if name == "none":
         return Design(name, control=params.control, online=params.online, prior_weight=0.0, **base)
     if name == "pd_tuned":
@@ -176,7 +177,7 @@ def load(name: str, params: Params, model_dir: str | Path = "data/models",
     models = {} if models is None else models
     for run in d.runs:
         if run not in models:
-            models[run] = TrainedModel.load(Path(model_dir) / f"{run}.pt", ROBOT_NAME, robot.control_period_s)
+            models[run] = TrainedModel.load(Path(model_dir) / f"{run}.pt", plant.name, plant.control_period_s)
     trained = [models[r] for r in d.runs]
     for member in trained[1:]:
         if not np.array_equal(member.grid, trained[0].grid):
@@ -186,10 +187,10 @@ def load(name: str, params: Params, model_dir: str | Path = "data/models",
     if d.gate:
         references = {} if references is None else references
         if d.runs not in references:  # an ensemble's: its members' mean response (with E5's control settings)
-            references[d.runs] = np.mean([pulse_reference(t, robot, params.shoes, params.control,
+            references[d.runs] = np.mean([pulse_reference(t, plant, params.control,
                                                           params.push.standing_steps, g.gate_pulse_rad, params.seed)
                                           for t in trained], axis=0)
         pulse = PulseCheck(references[d.runs], g.gate_pulse_rad, g.gate_pulse_min_correlation)
-    fallback = load(d.fallback, params, model_dir, control_setup_path) if d.fallback in BASELINES else None
+    fallback = load(d.fallback, params, model_dir, control_setup_path, plant=plant) if d.fallback in BASELINES else None
     return Design(name, control=control, online=online, prior_weight=weight, trained=trained, pulse=pulse,
                   fallback=fallback, **base)

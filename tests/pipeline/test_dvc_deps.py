@@ -26,13 +26,22 @@ def test_every_stage_lists_what_it_imports_and_nothing_else():
         assert not listed - need, f"dvc.yaml stage {name} lists {sorted(listed - need)}, which it does not import"
 
 
+# Stage modules shared by several stages: E1's collection (three experiments, and E11 on MyoLeg),
+# E2's training and E5's push tests (ours and E11's), and the robot a study runs on.
+SHARED = {"src/dpmpbkit/stages/e1_collect.py": {"collect", "collect_shoes", "collect_drawn", "myoleg_collect"},
+          "src/dpmpbkit/stages/e2_train.py": {"train", "myoleg_train"},
+          "src/dpmpbkit/stages/e5_push.py": {"push", "myoleg_push"},
+          "src/dpmpbkit/stages/study.py": {"collect", "collect_shoes", "collect_drawn", "myoleg_collect", "train",
+                                           "myoleg_train", "push", "myoleg_push"}}
+
+
 def test_each_stage_module_belongs_to_its_stage_only():
     owners = {}
     for name, _, listed in stages():
         for dep in listed:
             if dep.startswith("src/dpmpbkit/stages/") and not dep.endswith("__init__.py"):
                 owners.setdefault(dep, set()).add(name)
-    assert owners and all(len(v) == 1 or v == {"collect", "collect_shoes", "collect_drawn"} for v in owners.values()), owners
+    assert owners and all(len(v) == 1 or v == SHARED.get(dep) for dep, v in owners.items()), owners
 
 
 def test_no_file_but_config_io_seeding_is_a_dep_of_every_stage():

@@ -34,13 +34,20 @@ SMALL = {
     "render": {"width_px": 96, "height_px": 72, "fps": 5.0},
     "control_rate": {"train_epochs": [1, 1, 1, 1], "trials": 1, "long_horizon_steps": [3, 4, 4, 4],
                      "online_repeats": 1, "online_buffer_steps": [3, 9, 5, 4]},
+    "myoleg": {"settle": {"hold_s": 0.2, "damped_s": 0.5, "free_s": 0.2, "ankle_damping_nms_per_rad": 300.0}},
+    "myoleg_study": {"collect": {"steps_per_state": 12, "spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 1.0]},
+                     "push": {"trials": 1, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0],
+                              "pd_tuning_kd": [0.0], "pd_tuning_trials": 1},
+                     "train_epochs": 2},
 }
 
 
-def small_params(params_dict: dict) -> dict:
+def small_params(params_dict: dict, small: dict = SMALL) -> dict:
+    """params_dict with the values of ``small`` (a nested mapping replaces only the keys it names)."""
     data = dict(params_dict)
-    for section, changes in SMALL.items():
-        data[section] = dict(data[section], **changes)
+    for key, value in small.items():
+        data[key] = small_params(data[key], value) if isinstance(value, dict) and isinstance(data.get(key), dict) \
+            else value
     return data
 
 
@@ -87,6 +94,12 @@ def test_every_stage_writes_its_outputs(pipeline):
     for clip in ("push_none", "push_dpmpb"):
         assert (pipeline / f"figures/{clip}.gif").read_bytes()[:6] == b"GIF89a"
     assert len(list((pipeline / "data/push_shoes").glob("*.npz"))) == 4
+    for method in PARAMS.myoleg_study.collect.methods:  # E11: the study on MyoLeg
+        assert (pipeline / f"data/myoleg/models/{method}.pt").exists()
+    for fig in ("myoleg_control1", "myoleg_control2", "myoleg_control3"):
+        assert (pipeline / f"figures/{fig}.png").stat().st_size > 5_000, fig
+    myoleg = json.loads((pipeline / "metrics/myoleg_control.json").read_text())
+    assert {"none", "pd1", "pd2", "pd_tuned", "proposed"} <= set(myoleg)
 
 
 def test_metric_files_have_the_named_keys(pipeline):
@@ -203,7 +216,7 @@ def test_a_design_object_gives_e9s_numbers_at_an_e9_state(pipeline):
     from dpmpbkit.analysis.metrics import push_metrics
     from dpmpbkit.config import load_params
     from dpmpbkit.loops import push_test
-    from dpmpbkit.robot import TENSION, BodyState
+    from dpmpbkit.robot import TENSION, BodyState, humanoid_kind
     from dpmpbkit.seeding import stream_seed
 
     p = load_params(pipeline / "params.yaml")
@@ -213,7 +226,7 @@ def test_a_design_object_gives_e9s_numbers_at_an_e9_state(pipeline):
     for name in ("ours", "ours_pd_fallback", "pd_tuned", "none"):
         design = controllers.load(name, p, pipeline / "data/models", pipeline / "metrics/control_setup.json")
         factory = design.at(body, p.seed)
-        m = push_metrics(push_test(p.robot, p.shoes, p.push, body, factory, p.push.force_n, p.generalisation.trials,
+        m = push_metrics(push_test(humanoid_kind(p.robot, p.shoes), p.push, body, factory, p.push.force_n, p.generalisation.trials,
                                    p.push.steps, trials), TENSION)
         run = name if name in controllers.BASELINES else f"{name}_online"
         assert m["E_z"] == state["runs"][run]["E_z"] and m["falls"] == state["runs"][run]["falls"], name

@@ -6,11 +6,12 @@ import pytest
 from conftest import collect_with
 from dpmpbkit.analysis import collect_metrics
 from dpmpbkit.data import Dataset
+from dpmpbkit.robot import humanoid_kind
 from dpmpbkit.stages import e1_collect
 
 
 def run_collection(p, method, path):
-    e1_collect.save(e1_collect.run(method, "sim", p.seed, p.robot, p.shoes, p.collect, p.shoe_experiment, p.drawn_states,
+    e1_collect.save(e1_collect.run(method, "sim", p.seed, humanoid_kind(p.robot, p.shoes), p.collect, p.shoe_experiment, p.drawn_states,
                                    progress=False), path)
 
 

@@ -9,7 +9,7 @@ from conftest import PARAMS
 from dpmpbkit.analysis.clips import check_video_path, clip_bytes, compose_clip, gif_bytes
 from dpmpbkit.control import HoldController
 from dpmpbkit.loops.render import film_push
-from dpmpbkit.robot import BodyState
+from dpmpbkit.robot import BodyState, humanoid_kind
 from dpmpbkit.robot.export import body_state_mjcf
 from dpmpbkit.robot.rendering import ARROW_RGBA
 
@@ -23,7 +23,7 @@ def _orange(frame: np.ndarray) -> int:
 
 
 def test_a_filmed_push_shows_the_arrow_only_while_the_push_acts():
-    clip = film_push(PARAMS.robot, PARAMS.shoes, PARAMS.push, SMALL, BODY, HoldController, 30.0, 4, seed=1)
+    clip = film_push(humanoid_kind(PARAMS.robot, PARAMS.shoes), PARAMS.push, SMALL, BODY, HoldController, 30.0, 4, seed=1)
     t = clip.frame_time_s
     assert len(clip.frames) == len(t) and t[0] <= -SMALL.before_push_s + 0.1 and t[-1] > 0.6
     during = [f for f, ti in zip(clip.frames, t) if 0.02 < ti < PARAMS.push.duration_s - 0.02]

@@ -25,7 +25,7 @@ def test_the_readme_user_controller_example_runs(monkeypatch, capsys):
 
 def test_a_controller_missing_a_method_is_named():
     from dpmpbkit.loops import push_test
-    from dpmpbkit.robot import BodyState
+    from dpmpbkit.robot import BodyState, humanoid_kind
     from conftest import PARAMS
 
     class Mine:
@@ -36,4 +36,4 @@ def test_a_controller_missing_a_method_is_named():
             return 0.0
 
     with pytest.raises(TypeError, match=r"Mine is not a balance controller: it has no record\(\)"):
-        push_test(PARAMS.robot, PARAMS.shoes, PARAMS.push, BodyState(0.0, 0.0, 0.0, "Hard-Bare"), Mine, 30.0, 1, 2, 0)
+        push_test(humanoid_kind(PARAMS.robot, PARAMS.shoes), PARAMS.push, BodyState(0.0, 0.0, 0.0, "Hard-Bare"), Mine, 30.0, 1, 2, 0)

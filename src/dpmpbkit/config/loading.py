@@ -1,4 +1,4 @@
-"""Reading params.yaml into :class:`~dpmpbkit.config.sections.Params`."""
+"""Reading params.yaml into :class:`~dpmpbkit.config.params.Params`."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ from pathlib import Path
 
 import yaml
 
-from .sections import ConfigError, Params
+from .params import Params
+from .sections import ConfigError
 
 # the project's params.yaml as installed with the package (src/dpmpbkit/params.yaml links to it)
 PACKAGED_PARAMS = Path(__file__).resolve().parents[1] / "params.yaml"

@@ -10,23 +10,23 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..config import CollectParams, RobotParams, ShoeParams
+from ..config import CollectParams
 from ..control import make_policy
 from ..data import Dataset
-from ..robot import N_STATE, ROBOT_NAME, STATE_LABELS, BodyState, Humanoid
+from ..robot import BodyState, PlantKind
 from ..seeding import child_seeds, collect_stream
 from .driver import drive
 
 
-def collect(method: str, body_states: list[BodyState], robot: RobotParams, shoes: dict[str, ShoeParams],
+def collect(method: str, body_states: list[BodyState], plant: PlantKind,
             collect_params: CollectParams, seed: int, method_key: int, progress: bool = True) -> Dataset:
-    """Collect ``steps_per_state`` samples in each body state with the policy ``method``;
+    """Collect ``steps_per_state`` samples on ``plant`` in each body state with the policy ``method``;
     ``method_key`` names the seed stream (:func:`dpmpbkit.seeding.collection_key`)."""
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     steps = collect_params.steps_per_state
     n = steps * len(body_states)
-    s = np.empty((n, N_STATE))
+    s = np.empty((n, len(plant.state_labels)))
     u = np.empty((n, 1))
     state_index = np.empty(n, dtype=np.int64)
     segment = np.empty(n, dtype=np.int64)
@@ -36,7 +36,7 @@ def collect(method: str, body_states: list[BodyState], robot: RobotParams, shoes
     state = {"segment": -1, "new": True}
     for k, body in enumerate(body_states):
         robot_seed, policy_seed = child_seeds(collect_stream(seed, method_key, k), 2)
-        humanoid = Humanoid(robot, shoes, body, seed=robot_seed)
+        robot = plant(body, robot_seed)
         policy = make_policy(method, collect_params, seed=policy_seed)
         state["new"] = True
 
@@ -47,12 +47,12 @@ def collect(method: str, body_states: list[BodyState], robot: RobotParams, shoes
             s[i], u[i, 0], state_index[i], segment[i] = obs, theta, k, state["segment"]
             bar.update(1)
 
-        def on_fall(t, k=k, policy=policy, humanoid=humanoid):
-            (diverged if humanoid.diverged else falls)[k] += 1
+        def on_fall(t, k=k, policy=policy, robot=robot):
+            (diverged if robot.diverged else falls)[k] += 1
             state["new"] = True
             policy.restart_command()
 
-        drive(humanoid, humanoid.reset(), steps, lambda obs, policy=policy: policy.next(), on_sample, on_fall)
+        drive(robot, robot.reset(), steps, lambda obs, policy=policy: policy.next(), on_sample, on_fall)
     bar.close()
-    return Dataset(s, u, state_index, segment, list(body_states), falls, diverged, ROBOT_NAME, robot.control_period_s,
-                   STATE_LABELS)
+    return Dataset(s, u, state_index, segment, list(body_states), falls, diverged, plant.name, plant.control_period_s,
+                   plant.state_labels)

@@ -18,10 +18,10 @@ from typing import Callable
 import numpy as np
 
 from ..analysis.metrics import zmp_error
-from ..config import PushParams, RobotParams, ShoeParams
+from ..config import PushParams
 from ..control import PDController, check_controller
 from ..io import read_npz, write_npz
-from ..robot import ZMP, BodyState, Humanoid
+from ..robot import ZMP, BodyState, Plant, PlantKind
 from .driver import drive
 
 
@@ -60,8 +60,7 @@ class PushRecord:
 
 
 def push_test(
-    robot: RobotParams,
-    shoes: dict[str, ShoeParams],
+    plant: PlantKind,
     push: PushParams,
     body: BodyState,
     make_controller: Callable[[], object],
@@ -74,12 +73,12 @@ def push_test(
     link: str | None = None,
     progress: bool = False,
     label: str = "push",
-    on_trial_start: Callable[[Humanoid, int], None] | None = None,
+    on_trial_start: Callable[[Plant, int], None] | None = None,
 ) -> PushRecord:
-    """Run ``trials`` push trials on ``body`` with controllers from ``make_controller()``
+    """Run ``trials`` push trials on ``plant`` in ``body`` with controllers from ``make_controller()``
     (see :class:`dpmpbkit.control.Controller`); ``push`` gives the standing steps, the push
     phase range and, unless given here, the duration and the link pushed.
-    ``on_trial_start(humanoid, trial)`` sees each trial's robot before it is stood up (a
+    ``on_trial_start(robot, trial)`` sees each trial's robot before it is stood up (a
     camera attaches there)."""
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
@@ -88,17 +87,17 @@ def push_test(
     s_all, u_all, offsets, fall_step, delays, diverged = [], [], [], [], [], []
     for trial in tqdm(range(trials), desc=label, disable=not progress, leave=False):
         seeds = np.random.SeedSequence([seed, trial]).spawn(2)
-        humanoid = Humanoid(robot, shoes, body, seed=int(seeds[0].generate_state(1)[0]))
+        robot = plant(body, int(seeds[0].generate_state(1)[0]))
         delay = float(np.random.default_rng(seeds[1]).uniform(0.0, push.max_push_delay_s))
         if on_trial_start is not None:
-            on_trial_start(humanoid, trial)
-        obs = humanoid.reset()
+            on_trial_start(robot, trial)
+        obs = robot.reset()
         standing = []
         for _ in range(push.standing_steps):
             standing.append((obs, 0.0))
-            obs = humanoid.step(0.0)
-            if humanoid.fallen:
-                what = "simulation diverged" if humanoid.diverged else "robot fell"
+            obs = robot.step(0.0)
+            if robot.fallen:
+                what = "simulation diverged" if robot.diverged else "robot fell"
                 raise RuntimeError(f"the {what} while standing in {body.name} before the push "
                                    "(no controller acted yet): this body state cannot stand")
         z_ref = np.mean([s[ZMP] for s, _ in standing], axis=0)
@@ -107,7 +106,7 @@ def push_test(
         controller.reset(z_ref)
         for s, u in standing:
             controller.record(s, u)
-        humanoid.schedule_push(force_n, duration_s, direction, delay, link)
+        robot.schedule_push(force_n, duration_s, direction, delay, link)
         s_tr, u_tr = [obs], []
 
         def on_sample(t, obs, u):
@@ -115,7 +114,7 @@ def push_test(
             if t:
                 s_tr.append(obs)
 
-        last, fell = drive(humanoid, obs, steps, lambda obs: float(controller.act(obs)), on_sample, stand_up=False)
+        last, fell = drive(robot, obs, steps, lambda obs: float(controller.act(obs)), on_sample, stand_up=False)
         if fell >= 0:  # from the fall to the end of the trial, s and u are NaN
             s_tr.append(np.full_like(obs, np.nan))
             u_tr.extend([np.nan] * (steps - len(u_tr)))
@@ -127,14 +126,14 @@ def push_test(
         offsets.append(z_ref)
         fall_step.append(fell)
         delays.append(delay)
-        diverged.append(fell >= 0 and humanoid.diverged)
+        diverged.append(fell >= 0 and robot.diverged)
     return PushRecord(np.array(s_all), np.array(u_all), np.array(offsets), np.array(fall_step), np.array(delays),
                       np.array(diverged, dtype=bool),
-                      info={"period_s": robot.control_period_s, "force_n": force_n, "duration_s": duration_s,
+                      info={"period_s": plant.control_period_s, "force_n": force_n, "duration_s": duration_s,
                             "link": link, "body": body.name})
 
 
-def tune_pd(robot: RobotParams, shoes: dict[str, ShoeParams], push: PushParams, body: BodyState, seed: int,
+def tune_pd(plant: PlantKind, push: PushParams, body: BodyState, seed: int,
             progress: bool = True) -> dict:
     """The strongest PD we can honestly make: grid search of (K_P, K_D) on push trials of their own seed.
 
@@ -142,11 +141,11 @@ def tune_pd(robot: RobotParams, shoes: dict[str, ShoeParams], push: PushParams, 
     """
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
-    period = robot.control_period_s
+    period = plant.control_period_s
     table = []
     for kp, kd in tqdm(list(itertools.product(push.pd_tuning_kp, push.pd_tuning_kd)), desc="tune PD",
                        disable=not progress):
-        rec = push_test(robot, shoes, push, body, lambda: PDController(kp, kd, period), push.force_n,
+        rec = push_test(plant, push, body, lambda: PDController(kp, kd, period), push.force_n,
                         push.pd_tuning_trials, push.steps, seed)
         table.append({"kp": kp, "kd": kd, "E_z": float(zmp_error(rec.s, rec.z_offset, rec.fall_step).mean()),
                       "falls": rec.falls})

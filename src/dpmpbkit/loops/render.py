@@ -8,8 +8,8 @@ from typing import Callable
 
 import numpy as np
 
-from ..config import PushParams, RenderParams, RobotParams, ShoeParams
-from ..robot import BodyState
+from ..config import PushParams, RenderParams
+from ..robot import BodyState, PlantKind
 from ..robot.rendering import RobotCamera
 from .push import PushRecord, push_test
 
@@ -24,33 +24,33 @@ class PushClip:
     fps: float
 
 
-def film_push(robot: RobotParams, shoes: dict[str, ShoeParams], push: PushParams, render: RenderParams,
+def film_push(plant: PlantKind, push: PushParams, render: RenderParams,
               body: BodyState, make_controller: Callable[[], object], force_n: float, steps: int, seed: int,
               link: str | None = None, duration_s: float | None = None) -> PushClip:
     """Trial 0 of ``push_test(..., seed)`` on ``body`` with a camera: pictures from
     ``render.before_push_s`` before the push to the end of the trial."""
     frames, times, support, zmp = [], [], [], []
-    every = max(1, int(round(1.0 / (render.fps * robot.timestep_s))))
+    every = max(1, int(round(1.0 / (render.fps * plant.timestep_s))))
     state = {}
 
-    def attach(humanoid, trial):
-        camera = RobotCamera(humanoid, render)
+    def attach(robot, trial):
+        camera = RobotCamera(robot, render)
         state.update(camera=camera, count=0)
 
         def take():
-            times.append(state["count"] * every * robot.timestep_s)  # robot time since it stood still
+            times.append(state["count"] * every * plant.timestep_s)  # robot time since it stood still
             frames.append(camera.frame())
             hull, z = camera.support()
             support.append(hull)
             zmp.append(z)
             state["count"] += 1
-        humanoid.frame_hook = take
-        humanoid.frame_every_steps = every
+        robot.frame_hook = take
+        robot.frame_every_steps = every
 
-    record = push_test(robot, shoes, push, body, make_controller, force_n, 1, steps, seed, duration_s=duration_s,
+    record = push_test(plant, push, body, make_controller, force_n, 1, steps, seed, duration_s=duration_s,
                        link=link, on_trial_start=attach)
     state["camera"].close()
-    push_start = push.standing_steps * robot.control_period_s + float(record.push_delay_s[0])
+    push_start = push.standing_steps * plant.control_period_s + float(record.push_delay_s[0])
     t = np.array(times) - push_start
     keep = t >= -render.before_push_s
     return PushClip([f for f, k in zip(frames, keep) if k], t[keep], [h for h, k in zip(support, keep) if k],

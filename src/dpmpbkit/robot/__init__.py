@@ -7,7 +7,8 @@ from .humanoid import Humanoid, RobotFellError
 from .layout import (LENGTH, N_CONTROL, N_MUSCLES, N_STATE, N_ZMP, ROBOT_NAME, STATE_LABELS, STATE_LAYOUT, TENSION,
                      ZMP, StateLayout)
 from .mjcf import LINKS, PAD_X, build_mjcf, check_link
+from .plant import Plant, PlantKind, humanoid_kind, myoleg_kind
 
-__all__ = ["BodyState", "Humanoid", "RobotFellError", "StateLayout", "STATE_LAYOUT", "ROBOT_NAME", "STATE_LABELS", "N_STATE",
+__all__ = ["Plant", "PlantKind", "humanoid_kind", "myoleg_kind", "BodyState", "Humanoid", "RobotFellError", "StateLayout", "STATE_LAYOUT", "ROBOT_NAME", "STATE_LABELS", "N_STATE",
            "N_CONTROL", "N_MUSCLES", "N_ZMP", "ZMP", "TENSION", "LENGTH", "PAD_X", "LINKS", "build_mjcf", "check_link", "sim_body_states", "check_body_state", "drawn_body_states", "nearest_state_index",
            "shoe_body_state", "shoe_state_name", "shoe_state_names"]

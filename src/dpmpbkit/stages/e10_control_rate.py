@@ -31,7 +31,7 @@ from ..io import read_json, write_json
 from ..loops import online_end_points, push_test, tune_pd
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import rate_model_run, rate_name
-from ..robot import ROBOT_NAME, TENSION, BodyState
+from ..robot import ROBOT_NAME, TENSION, BodyState, humanoid_kind
 from ..seeding import stream_seed
 
 
@@ -93,7 +93,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
         if index == 0:
             tuned = read_json(control_setup_path)["pd_tuned"]
         else:
-            tuned = tune_pd(setting.robot, shoes, setting.push, body, stream_seed(seed, "rate_pd_tuning", index),
+            tuned = tune_pd(humanoid_kind(setting.robot, shoes), setting.push, body, stream_seed(seed, "rate_pd_tuning", index),
                             progress=False)
         trained = TrainedModel.load(path, ROBOT_NAME, period)
         pb = trained.pb_of(body)
@@ -110,7 +110,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
         traces[name] = {}
         for run_name, factory in controllers.items():
             fine = _FineZmp(int(round(MEASURE_PERIOD_S / robot.timestep_s)))
-            rec = push_test(setting.robot, shoes, setting.push, body, factory, push.force_n, setting.push.trials,
+            rec = push_test(humanoid_kind(setting.robot, shoes), setting.push, body, factory, push.force_n, setting.push.trials,
                             setting.push.steps, trial_seed, on_trial_start=fine.attach)
             m = push_metrics(rec, TENSION)  # E_z: the paper's sum over control steps
             standing_s, after_s = setting.push.standing_steps * period, setting.push.steps * period
@@ -134,7 +134,8 @@ def online_check(trained, setting: RateSetting, online: OnlineParams, shoes: dic
     from their mean (the scale of the model's PB space)."""
     seeds = [stream_seed(seed, "rate_online", index, r) for r in range(repeats)]
     ends, falls = online_end_points(lambda: OnlinePBAdapter(trained.model, np.zeros(trained.pb.shape[1]), online),
-                                    body, seeds, online.control_steps, setting.robot, shoes, setting.collect)
+                                    body, seeds, online.control_steps, humanoid_kind(setting.robot, shoes),
+                                    setting.collect)
     distances = [float(np.linalg.norm(end - trained.pb_of(body))) for end in ends]
     scale = float(np.sqrt(np.mean(np.sum((trained.pb - trained.pb.mean(axis=0)) ** 2, axis=1))))
     return {"buffer_samples": online.n_max, "buffer_s": online.n_max * setting.period_s, "updates": online.online_steps,

@@ -17,7 +17,7 @@ from ..io import write_csv
 from ..loops import collect
 from ..model import TrainedModel, evaluate, train_dpmpb
 from ..names import rate_model_run
-from ..robot import sim_body_states
+from ..robot import humanoid_kind, sim_body_states
 from ..seeding import rate_collection_key, stream_seed
 
 
@@ -41,7 +41,7 @@ def run(index: int, seed: int, robot: RobotParams, shoes: dict[str, ShoeParams],
         raise ValueError(f"rate index {index}: the base rate (0) reuses E1/E2; choose 1 .. {len(rate.periods_s) - 1}")
     setting = rate_setting(index, robot, collect_params, train, push, rate)
     method = COLLECTION_METHODS.index("proposed")
-    data = collect("proposed", sim_body_states(setting.collect), setting.robot, shoes, setting.collect, seed,
+    data = collect("proposed", sim_body_states(setting.collect), humanoid_kind(setting.robot, shoes), setting.collect, seed,
                    rate_collection_key(method, index), progress=progress)
     torch.set_num_threads(1)
     t0 = time.perf_counter()

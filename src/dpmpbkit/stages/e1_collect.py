@@ -7,10 +7,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..analysis.metrics import collect_metrics
-from ..config import COLLECTION_METHODS, CollectParams, DrawnStatesParams, RobotParams, ShoeExperimentParams, ShoeParams
+from ..config import COLLECTION_METHODS, CollectParams, DrawnStatesParams, ShoeExperimentParams
 from ..data import Dataset
 from ..loops import collect
-from ..robot import drawn_body_states, shoe_body_state, shoe_state_names, sim_body_states
+from ..robot import PlantKind, drawn_body_states, shoe_body_state, shoe_state_names, sim_body_states
 from ..seeding import collection_key, stream
 
 # sim: the 9 body states of E1; shoes: the 12 shoe x posture states of E8; drawn: ours (E9),
@@ -26,10 +26,10 @@ class CollectResult:
     control_period_s: float
 
 
-def run(method: str, experiment: str, seed: int, robot: RobotParams, shoes: dict[str, ShoeParams],
+def run(method: str, experiment: str, seed: int, plant: PlantKind,
         collect_params: CollectParams, shoe_experiment: ShoeExperimentParams, drawn: DrawnStatesParams,
         progress: bool = True) -> CollectResult:
-    """Collect with ``method`` in the body states of ``experiment`` ("sim", "shoes" or "drawn")."""
+    """Collect with ``method`` on ``plant`` in the body states of ``experiment`` ("sim", "shoes" or "drawn")."""
     if method not in COLLECTION_METHODS:
         raise ValueError(f"unknown collection method {method!r}; choose from {COLLECTION_METHODS}")
     if experiment not in EXPERIMENTS:
@@ -37,12 +37,15 @@ def run(method: str, experiment: str, seed: int, robot: RobotParams, shoes: dict
     if experiment == "sim":
         states = sim_body_states(collect_params)
     elif experiment == "shoes":
-        states = [shoe_body_state(shoe_experiment, shoes, n) for n in shoe_state_names(shoe_experiment)]
+        states = [shoe_body_state(shoe_experiment, shoe_experiment.train_shoes, n)
+                  for n in shoe_state_names(shoe_experiment)]
     else:
         states = drawn_body_states(drawn, collect_params.shoe, stream(seed, "drawn_states"))
     key = collection_key(COLLECTION_METHODS.index(method), experiment)
-    dataset = collect(method, states, robot, shoes, collect_params, seed, key, progress=progress)
-    return CollectResult(method, dataset, collect_metrics(dataset), robot.control_period_s)
+    for body in states:
+        plant.check_body_state(body)
+    dataset = collect(method, states, plant, collect_params, seed, key, progress=progress)
+    return CollectResult(method, dataset, collect_metrics(dataset), plant.control_period_s)
 
 
 def figures(result: CollectResult) -> dict:

@@ -14,7 +14,7 @@ from ..io import write_json, write_npz
 from ..loops import adapt_online
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import state_key
-from ..robot import ROBOT_NAME, BodyState
+from ..robot import ROBOT_NAME, BodyState, humanoid_kind
 from ..seeding import stream_seed
 
 
@@ -46,7 +46,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
         key = state_key(spine, offset)
         stream = stream_seed(seed, "online", collect.methods.index(method), tests.index((spine, offset)))
         adapter = OnlinePBAdapter(trained.model, np.zeros(pb.shape[1]), online)
-        path, losses, falls = adapt_online(adapter, body, stream, online.control_steps, robot, shoes, collect)
+        path, losses, falls = adapt_online(adapter, body, stream, online.control_steps, humanoid_kind(robot, shoes), collect)
         read = AffineStateReadout(pb, grid)(path[-1])[0]
         dist = np.linalg.norm(pb - path[-1], axis=1)
         nearest = int(np.argmin(dist))

@@ -15,13 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.metrics import push_metrics
-from ..config import CollectParams, ControlParams, OnlineParams, PushParams, RobotParams, ShoeParams
+from ..config import CollectParams, ControlParams, OnlineParams, PushParams
 from ..control import HoldController, PDController, dpmpb_controller_factory
 from ..io import write_json
 from ..loops import PushRecord, adapt_online, push_test, tune_pd
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import cost_variant_run, push_run_groups, wrong_pb_run
-from ..robot import ROBOT_NAME, TENSION, BodyState
+from ..robot import TENSION, BodyState, PlantKind
 from ..seeding import stream_seed
 
 
@@ -34,22 +34,22 @@ class PushResult:
     control_period_s: float
 
 
-def controllers(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams,
+def controllers(seed: int, plant: PlantKind, collect: CollectParams,
                 online: OnlineParams, control: ControlParams, push: PushParams, model_dir: str | Path,
                 progress: bool = True) -> tuple[BodyState, dict, dict]:
     """Every controller of E5-E7 as run -> (description, controller factory); also the body
     pushed and what was derived on the way (tuned PD gains, the wrong PBs of E6)."""
-    period = robot.control_period_s
+    period = plant.control_period_s
     body = BodyState(push.body_state_deg[0], push.body_state_deg[1], 0.0, collect.shoe)
     runs = {"none": (r"None ($\theta^{ref}$ held at 0)", HoldController)}
     for name, (kp, kd) in (("pd1", push.pd1), ("pd2", push.pd2)):
         runs[name] = (f"{name.upper()}: $K_P$ = {kp:g} rad/m, $K_D$ = {kd:g} rad s/m",
                       lambda kp=kp, kd=kd: PDController(kp, kd, period))
-    tuned = tune_pd(robot, shoes, push, body, stream_seed(seed, "pd_tuning"), progress=progress)
+    tuned = tune_pd(plant, push, body, stream_seed(seed, "pd_tuning"), progress=progress)
     runs["pd_tuned"] = (f"tuned PD (ours): $K_P$ = {tuned['kp']:g} rad/m, $K_D$ = {tuned['kd']:g} rad s/m",
                         lambda: PDController(tuned["kp"], tuned["kd"], period))
     derived = {"pd_tuned": tuned, "wrong_pb": {}}
-    trained = {m: TrainedModel.load(Path(model_dir) / f"{m}.pt", ROBOT_NAME, period)
+    trained = {m: TrainedModel.load(Path(model_dir) / f"{m}.pt", plant.name, period)
                for m in {*collect.methods, "proposed"}}
     for method in collect.methods:
         t = trained[method]
@@ -60,8 +60,8 @@ def controllers(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], col
     for i, (spine, offset) in enumerate(push.wrong_pb_states_deg):
         wrong_body = BodyState(spine, offset, 0.0, collect.shoe)
         adapter = OnlinePBAdapter(proposed.model, np.zeros(proposed.pb.shape[1]), online)
-        path, _, _ = adapt_online(adapter, wrong_body, stream_seed(seed, "wrong_pb", i), online.control_steps, robot,
-                                  shoes, collect)
+        path, _, _ = adapt_online(adapter, wrong_body, stream_seed(seed, "wrong_pb", i), online.control_steps, plant,
+                                  collect)
         name = wrong_pb_run(spine, offset)
         derived["wrong_pb"][name] = path[-1].tolist()
         runs[name] = (f"Proposed model, wrong p: online p of ({spine:g}°, {offset:g}°)",
@@ -75,21 +75,21 @@ def controllers(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], col
     return body, runs, derived
 
 
-def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams, online: OnlineParams,
+def run(seed: int, plant: PlantKind, collect: CollectParams, online: OnlineParams,
         control: ControlParams, push: PushParams, model_dir: str | Path, progress: bool = True) -> PushResult:
-    """Every controller of E5-E7 on the same seeded push trials."""
+    """Every controller of E5-E7 on the same seeded push trials of ``plant``."""
     import torch
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     torch.set_num_threads(1)
-    body, runs, derived = controllers(seed, robot, shoes, collect, online, control, push, model_dir, progress)
+    body, runs, derived = controllers(seed, plant, collect, online, control, push, model_dir, progress)
     records, metrics = {}, {}
     trial_seed = stream_seed(seed, "push_trials")  # the same trials for every controller
     for name, (desc, factory) in tqdm(runs.items(), desc="push tests", disable=not progress):
-        rec = push_test(robot, shoes, push, body, factory, push.force_n, push.trials, push.steps, trial_seed)
+        rec = push_test(plant, push, body, factory, push.force_n, push.trials, push.steps, trial_seed)
         records[name] = (desc, rec)
         metrics[name] = push_metrics(rec, TENSION)
-    return PushResult(records, metrics, derived, push_run_groups(collect.methods, push), robot.control_period_s)
+    return PushResult(records, metrics, derived, push_run_groups(collect.methods, push), plant.control_period_s)
 
 
 FIGURES = {"E5": "sim_control1", "E6": "sim_control2", "E7": "sim_control3"}

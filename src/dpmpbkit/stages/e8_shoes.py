@@ -17,7 +17,7 @@ from ..io import write_json
 from ..loops import PushRecord, adapt_online, push_test
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import shoe_state_key
-from ..robot import ROBOT_NAME, TENSION, shoe_body_state, shoe_state_name
+from ..robot import ROBOT_NAME, TENSION, humanoid_kind, shoe_body_state, shoe_state_name
 from ..seeding import stream_seed
 
 
@@ -55,8 +55,8 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     for i, test in enumerate(tqdm(e.online_tests, desc="online (E8)", disable=not progress)):
         body = shoe_body_state(e, shoes, test)
         adapter = OnlinePBAdapter(model, p_start, online)
-        path, _, falls = adapt_online(adapter, body, stream_seed(seed, "shoes_online", i), online.control_steps, robot,
-                                      shoes, collect)
+        path, _, falls = adapt_online(adapter, body, stream_seed(seed, "shoes_online", i), online.control_steps,
+                                      humanoid_kind(robot, shoes), collect)
         paths[test] = path[online.n_thre:]
         dist = np.linalg.norm(pb - path[-1], axis=1)
         row = {"nearest_trained_state": names[int(np.argmin(dist))], "dist_to_nearest_trained_pb": float(dist.min()),
@@ -81,7 +81,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
         key = shoe_state_key(state)
         push_rows[key] = {"force_n": force}
         for run_name, (desc, factory) in runs.items():
-            rec = push_test(robot, shoes, push, body, factory, force, push.trials, push.steps, trial_seed)
+            rec = push_test(humanoid_kind(robot, shoes), push, body, factory, force, push.trials, push.steps, trial_seed)
             push_rows[key][run_name] = push_metrics(rec, TENSION)
             records[f"{key}_{run_name}"] = (f"emulated {state}, {force:g} N push\n{desc}", rec)
     metrics["pushes"] = push_rows

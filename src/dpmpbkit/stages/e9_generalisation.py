@@ -27,7 +27,7 @@ from ..config import (CollectParams, ControlParams, GeneralisationParams, Online
                       ShoeParams)
 from ..io import write_json
 from ..loops import push_test
-from ..robot import TENSION, BodyState, Humanoid, nearest_state_index
+from ..robot import TENSION, BodyState, PlantKind, humanoid_kind, nearest_state_index
 from ..seeding import stream_seed
 
 _CONTEXT: dict = {}  # what every body state's job needs (set before the worker processes fork)
@@ -43,11 +43,11 @@ class GeneralisationResult:
     design_runs: dict[str, list[str]]  # design -> the training runs of its models (several: an ensemble)
 
 
-def standing_z_error(models, pbs, robot: RobotParams, shoes, body: BodyState, steps: int, seed: int) -> dict:
+def standing_z_error(models, pbs, plant: PlantKind, body: BodyState, steps: int, seed: int) -> dict:
     """The 1-step z_x prediction error (m) of ``models`` (one, or an ensemble: their mean
     prediction), ``pbs[k]`` for ``models[k]``, while the robot stands at theta_ref = 0 in
     ``body``, teacher-forced along the real trajectory; the first 3 steps (LSTM warm-up) left out."""
-    humanoid = Humanoid(robot, shoes, body, seed=seed)
+    humanoid = plant(body, seed)
     s = [humanoid.reset()]
     for _ in range(steps):
         s.append(humanoid.step(0.0))
@@ -99,7 +99,7 @@ def _state_job(job: tuple[int, float, float]) -> dict:
     trial_seed = stream_seed(c["seed"], "generalisation_push", index)
 
     def pushed(factory):
-        return push_metrics(push_test(robot, shoes, push, body, factory, push.force_n, g.trials, push.steps,
+        return push_metrics(push_test(humanoid_kind(robot, shoes), push, body, factory, push.force_n, g.trials, push.steps,
                                       trial_seed), TENSION)
 
     baselines = c["baselines"]
@@ -128,7 +128,7 @@ def _state_job(job: tuple[int, float, float]) -> dict:
                 m["gate_pulse_correlation"] = float(np.mean([c for x in gates for c in x.pulse_correlations]))
             row["runs"][f"{name}_{kind}"] = m
             if (runs, kind) not in standing:
-                standing[runs, kind] = standing_z_error(models, pbs, robot, shoes, body, g.standing_steps, trial_seed)
+                standing[runs, kind] = standing_z_error(models, pbs, humanoid_kind(robot, shoes), body, g.standing_steps, trial_seed)
             row["standing_z_error"][f"{name}_{kind}"] = standing[runs, kind]
     none = row["runs"]["none"]
     for m in row["runs"].values():

@@ -12,7 +12,7 @@ from ..control import HoldController, dpmpb_controller_factory
 from ..io import write_bytes
 from ..loops.render import PushClip, film_push
 from ..model import TrainedModel
-from ..robot import ROBOT_NAME, BodyState
+from ..robot import ROBOT_NAME, BodyState, humanoid_kind
 from ..seeding import stream_seed
 
 LABELS = {"none": "None (theta_ref held at 0)", "dpmpb": "DPMPB (Proposed model, trained p)"}
@@ -37,7 +37,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     factories = {"none": HoldController,
                  "dpmpb": dpmpb_controller_factory(trained.model, trained.pb_of(body), control)}
     trial_seed = stream_seed(seed, "push_trials")
-    clips = {name: film_push(robot, shoes, push, render, body, factory, push.force_n, push.steps, trial_seed)
+    clips = {name: film_push(humanoid_kind(robot, shoes), push, render, body, factory, push.force_n, push.steps, trial_seed)
              for name, factory in factories.items()}
     return RenderResult(clips, dict(LABELS), robot.control_period_s, render.gif_colors)
 
