@@ -52,8 +52,8 @@ stages:
         - src/dpmpbkit/robot
         - src/dpmpbkit/seeding.py
         - src/dpmpbkit/stages/__init__.py
-        - src/dpmpbkit/stages/study.py
         - src/dpmpbkit/stages/e1_collect.py
+        - src/dpmpbkit/study.py
       params:
         - seed
         - robot
@@ -93,8 +93,8 @@ stages:
       - src/dpmpbkit/robot
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
-      - src/dpmpbkit/stages/study.py
       - src/dpmpbkit/stages/e1_collect.py
+      - src/dpmpbkit/study.py
     params:
       - seed
       - robot
@@ -132,8 +132,8 @@ stages:
       - src/dpmpbkit/robot
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
-      - src/dpmpbkit/stages/study.py
       - src/dpmpbkit/stages/e1_collect.py
+      - src/dpmpbkit/study.py
     params:
       - seed
       - robot
@@ -193,7 +193,6 @@ stages:
         - tools/run_notebook.py
         - src/dpmpbkit/__init__.py
         - src/dpmpbkit/analysis/__init__.py
-        - src/dpmpbkit/analysis/metrics.py
         - src/dpmpbkit/analysis/pb_space.py
         - src/dpmpbkit/analysis/plotting.py
         - src/dpmpbkit/analysis/tables.py
@@ -204,8 +203,8 @@ stages:
         - src/dpmpbkit/robot
         - src/dpmpbkit/seeding.py
         - src/dpmpbkit/stages/__init__.py
-        - src/dpmpbkit/stages/study.py
         - src/dpmpbkit/stages/e2_train.py
+        - src/dpmpbkit/study.py
         - data/collect/${item.data}.npz
       params:
         - seed
@@ -225,7 +224,6 @@ stages:
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
       - src/dpmpbkit/analysis/__init__.py
-      - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
       - src/dpmpbkit/analysis/plotting.py
       - src/dpmpbkit/analysis/tables.py
@@ -315,8 +313,8 @@ stages:
       - src/dpmpbkit/robot
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
-      - src/dpmpbkit/stages/study.py
       - src/dpmpbkit/stages/e5_push.py
+      - src/dpmpbkit/study.py
       - data/models/random.pt
       - data/models/gradual.pt
       - data/models/proposed.pt
@@ -399,8 +397,8 @@ stages:
       - src/dpmpbkit/analysis/plotting_generalisation.py
       - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
-      - src/dpmpbkit/controllers.py
       - src/dpmpbkit/control
+      - src/dpmpbkit/controllers.py
       - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
       - src/dpmpbkit/loops
@@ -409,6 +407,7 @@ stages:
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
       - src/dpmpbkit/stages/e9_generalisation.py
+      - src/dpmpbkit/study.py
       - data/models/proposed.pt
       - data/models/ours.pt
       - data/models/ours_member1.pt
@@ -536,7 +535,6 @@ stages:
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/claims.py
       - src/dpmpbkit/analysis/metrics.py
-      - src/dpmpbkit/analysis/pb_space.py
       - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/data.py
@@ -553,6 +551,8 @@ stages:
       - metrics/shoes.json
       - metrics/generalisation.json
       - metrics/control_rate.json
+      - metrics/myoleg_control.json
+      - metrics/myoleg_generalisation.json
     params:
       - collect.methods
       - push.wrong_pb_states_deg
@@ -574,7 +574,6 @@ stages:
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/claims.py
       - src/dpmpbkit/analysis/metrics.py
-      - src/dpmpbkit/analysis/pb_space.py
       - src/dpmpbkit/analysis/report.py
       - src/dpmpbkit/config
       - src/dpmpbkit/data.py
@@ -592,6 +591,8 @@ stages:
       - metrics/shoes.json
       - metrics/generalisation.json
       - metrics/control_rate.json
+      - metrics/myoleg_control.json
+      - metrics/myoleg_generalisation.json
       - metrics/claims.md
       - metrics/seeds
       - metrics/bench.json
@@ -663,8 +664,8 @@ stages:
         - src/dpmpbkit/robot
         - src/dpmpbkit/seeding.py
         - src/dpmpbkit/stages/__init__.py
-        - src/dpmpbkit/stages/study.py
         - src/dpmpbkit/stages/e1_collect.py
+        - src/dpmpbkit/study.py
       params:
         - seed
         - myoleg
@@ -674,18 +675,17 @@ stages:
         - outputs/notebooks/myoleg_01_collect_${item}.ipynb
 
   myoleg_train:
-    foreach: ${myoleg_study.collect.methods}
+    foreach: ${myoleg_study.train_runs}
     do:
       cmd: >-
-        ${nb} notebooks/02_train.ipynb outputs/notebooks/myoleg_02_train_${item}.ipynb
-        -p run ${item} -p robot myoleg -p data_path data/myoleg/collect/${item}.npz
-        -p model_path data/myoleg/models/${item}.pt -p curve_path metrics/curves/myoleg_train_${item}.csv
+        ${nb} notebooks/02_train.ipynb outputs/notebooks/myoleg_02_train_${key}.ipynb
+        -p run ${key} -p robot myoleg -p data_path data/myoleg/collect/${item}.npz
+        -p model_path data/myoleg/models/${key}.pt -p curve_path metrics/curves/myoleg_train_${key}.csv
       deps:
         - notebooks/02_train.ipynb
         - tools/run_notebook.py
         - src/dpmpbkit/__init__.py
         - src/dpmpbkit/analysis/__init__.py
-        - src/dpmpbkit/analysis/metrics.py
         - src/dpmpbkit/analysis/pb_space.py
         - src/dpmpbkit/analysis/plotting.py
         - src/dpmpbkit/analysis/tables.py
@@ -696,8 +696,8 @@ stages:
         - src/dpmpbkit/robot
         - src/dpmpbkit/seeding.py
         - src/dpmpbkit/stages/__init__.py
-        - src/dpmpbkit/stages/study.py
         - src/dpmpbkit/stages/e2_train.py
+        - src/dpmpbkit/study.py
         - data/myoleg/collect/${item}.npz
       params:
         - seed
@@ -705,10 +705,11 @@ stages:
         - train
         - train_runs
         - myoleg_study.train_epochs
+        - myoleg_study.train_runs
       outs:
-        - data/myoleg/models/${item}.pt
-        - outputs/notebooks/myoleg_02_train_${item}.ipynb
-        - metrics/curves/myoleg_train_${item}.csv:
+        - data/myoleg/models/${key}.pt
+        - outputs/notebooks/myoleg_02_train_${key}.ipynb
+        - metrics/curves/myoleg_train_${key}.csv:
             cache: false
 
   myoleg_push:
@@ -736,8 +737,8 @@ stages:
       - src/dpmpbkit/robot
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
-      - src/dpmpbkit/stages/study.py
       - src/dpmpbkit/stages/e5_push.py
+      - src/dpmpbkit/study.py
       - data/myoleg/models/random.pt
       - data/myoleg/models/gradual.pt
       - data/myoleg/models/proposed.pt
@@ -760,4 +761,91 @@ stages:
       - metrics/myoleg_control.json:
           cache: false
       - metrics/myoleg_control_setup.json:
+          cache: false
+
+  myoleg_collect_drawn:               # ours (E9 on MyoLeg): body states drawn continuously
+    cmd: >-
+      ${nb} notebooks/01_collect.ipynb outputs/notebooks/myoleg_01_collect_drawn.ipynb
+      -p method proposed -p experiment drawn -p robot myoleg -p out_path data/myoleg/collect/drawn.npz
+    deps:
+      - notebooks/01_collect.ipynb
+      - tools/run_notebook.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e1_collect.py
+      - src/dpmpbkit/study.py
+    params:
+      - seed
+      - myoleg
+      - myoleg_study.collect
+      - myoleg_study.drawn_states
+    outs:
+      - data/myoleg/collect/drawn.npz
+      - outputs/notebooks/myoleg_01_collect_drawn.ipynb
+
+  myoleg_generalisation:              # E9 on MyoLeg (E11)
+    cmd: >-
+      ${nb} notebooks/07_generalisation.ipynb outputs/notebooks/myoleg_07_generalisation.ipynb -p robot myoleg
+      -p model_dir data/myoleg/models -p control_setup_path metrics/myoleg_control_setup.json
+      -p metrics_path metrics/myoleg_generalisation.json -p states_path metrics/myoleg_generalisation_states.json
+      -p figure_path figures/myoleg_generalisation.png -p nearest_figure_path figures/myoleg_generalisation_nearest.png
+      -p bias_figure_path figures/myoleg_generalisation_bias.png
+    deps:
+      - notebooks/07_generalisation.ipynb
+      - tools/run_notebook.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/plotting_generalisation.py
+      - src/dpmpbkit/analysis/tables.py
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/controllers.py
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/model
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e9_generalisation.py
+      - src/dpmpbkit/study.py
+      - data/myoleg/models/ours.pt
+      - data/myoleg/models/ours_member1.pt
+      - data/myoleg/models/ours_member2.pt
+      - metrics/myoleg_control_setup.json
+    params:
+      - seed
+      - myoleg
+      - online
+      - control
+      - myoleg_study.collect
+      - myoleg_study.push
+      - myoleg_study.generalisation
+    outs:
+      - outputs/notebooks/myoleg_07_generalisation.ipynb
+      - metrics/myoleg_generalisation_states.json:
+          cache: false
+      - figures/myoleg_generalisation.png:
+          cache: false
+      - figures/myoleg_generalisation_nearest.png:
+          cache: false
+      - figures/myoleg_generalisation_bias.png:
+          cache: false
+    metrics:
+      - metrics/myoleg_generalisation.json:
           cache: false

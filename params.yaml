@@ -258,10 +258,34 @@ myoleg_study:                         # E11: the study on MyoLeg; theta constant
     pd1: [0.0015, 0.0015]             # the paper's PD1 x 0.015 (ours x 0.6)
     pd2: [0.00045, 0.0015]
     wrong_pb_states_deg: [[-5.0, -1.0], [5.0, 1.0]]
-    cost_variants: [[0.0, 3.0]]
+    cost_variants: [[0.0, 3.0], [1.0, 3.0], [0.0, 10.0]]
     standing_steps: 5
     max_push_delay_s: 0.2
     pd_tuning_kp: [-0.5, -0.3, -0.2, -0.1, -0.03, 0.0, 0.03, 0.1]   # both signs: on MyoLeg the usual sign falls
-    pd_tuning_kd: [-0.03, -0.01, 0.0, 0.01, 0.03]
+    pd_tuning_kd: [-0.03, -0.01, 0.0, 0.01, 0.03, 0.06, 0.1]   # (0.03 was best on seed 0 at the edge of [-0.03, 0.03])
     pd_tuning_trials: 3
   train_epochs: 300
+  train_runs: {random: random, gradual: gradual, proposed: proposed, ours: drawn, ours_member1: drawn,
+               ours_member2: drawn}    # the runs of train_runs trained on MyoLeg: their data
+  drawn_states:                       # ours: 9 states drawn as for our robot, over MyoLeg's grid ranges
+    n_states: 9
+    spine_pitch_range_deg: [-5.0, 5.0]
+    ankle_offset_range_deg: [-1.0, 1.0]
+    placement: stratum
+  generalisation:                     # E9 on MyoLeg: our best design (ours) against None and the tuned PD
+    spine_pitch_deg: [-5.0, -2.5, 0.0, 2.5, 5.0]
+    ankle_offset_deg: [-1.0, -0.5, 0.0, 0.5, 1.0]
+    trials: 5
+    standing_steps: 20
+    online_repeats: 3
+    online_epochs: {ours: 10}
+    online_pb_prior: {ours: 0.02}
+    control_epochs: {ours: 10}
+    gate_threshold_m: 0.015
+    gate_window: 10
+    gate_latch: true
+    gate_pulse_rad: 0.003             # our robot's 0.005 x 0.6, the theta scale of myoleg_study.collect
+    gate_pulse_min_correlation: 0.8
+    designs:
+      ours: {run: ours, members: [ours_member1, ours_member2], gate: true, fallback: none}
+    workers: 2

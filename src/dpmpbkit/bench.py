@@ -86,9 +86,22 @@ def bench_myoleg(params) -> dict:
     robot.schedule_push(push.force_n, push.duration_s, link=push.link)
     for _ in range(push.standing_steps + push.steps):
         robot.step(0.0)
+    trial_s = time.perf_counter() - t0
+    standing = []  # E11's target: stands 60 s at every state of the grid on its posture controller alone
+    c = params.myoleg_study.collect
+    for lean in c.spine_pitch_deg:
+        for offset in c.ankle_offset_deg:
+            robot = kind(BodyState(lean, offset, 0.0, c.shoe), 2)
+            z = [robot.reset()[0]]
+            for _ in range(int(round(60.0 / kind.control_period_s))):
+                z.append(robot.step(0.0)[0])
+                if robot.fallen:
+                    break
+            standing.append({"lean_deg": lean, "offset_deg": offset, "fell": bool(robot.fallen),
+                             "z_mean_m": float(np.mean(z)), "z_std_m": float(np.std(z))})
     return {"physics_step_us": wall / (n_control * robot.physics_steps_per_control) * 1e6,
             "real_time_factor": n_control * params.myoleg.control_period_s / wall, "first_reset_s": first_s,
-            "push_trial_s": time.perf_counter() - t0}
+            "push_trial_s": trial_s, "standing_60s": standing}
 
 
 def _model_and_states(params, model_path=None):
@@ -260,6 +273,11 @@ def main(parts: list[str] | None = None) -> int:
             print(f"  real-time factor        {m['real_time_factor']:8.1f} x")
             print(f"  first reset             {m['first_reset_s']:8.2f} s (compile and settle; kept per process)")
             print(f"  one E5 push trial       {m['push_trial_s']:8.2f} s")
+            stood = [x for x in m["standing_60s"] if not x["fell"]]
+            print(f"  60 s standing, no input {len(stood)} of {len(m['standing_60s'])} grid states stood; centre of "
+                  f"pressure {min(x['z_mean_m'] for x in m['standing_60s']) * 100:.1f} to "
+                  f"{max(x['z_mean_m'] for x in m['standing_60s']) * 100:.1f} cm ahead of the ankle, sway (std) "
+                  f"{max(x['z_std_m'] for x in m['standing_60s']) * 1000:.1f} mm at most")
         elif part == "control":
             from .io import read_json, write_json
 

@@ -189,8 +189,8 @@ def _cmd_export_mjcf(args) -> int:
 
 def _cmd_claims(args) -> int:
     from .analysis.claims import evaluate_claims, render_markdown
-    from .multiseed import (gather_experiments, load_seed_metrics, queue_seeds, save_seed_metrics, workspace_metrics,
-                            write_claims)
+    from .multiseed import (gather_experiments, load_seed_metrics, queue_seeds, save_seed_metrics, stage_metric_files,
+                            workspace_metrics, write_claims)
 
     p = load_params(args.params)
     for seed in args.seeds:
@@ -205,11 +205,14 @@ def _cmd_claims(args) -> int:
         runs = load_seed_metrics(others)
         where = "metrics/seeds/seed-<n>/ (run them: claims without --no-run)"
     else:
+        files = stage_metric_files(args.stages) if args.stages else None
         if others:
-            queue_seeds(others, jobs=args.jobs)
-        runs = gather_experiments(others)
+            queue_seeds(others, jobs=args.jobs, stages=args.stages)
+        runs = gather_experiments(others, files)
         for seed, run in runs.items():
             save_seed_metrics(seed, run)
+        if files is not None:  # with the seed's other files, kept from before
+            runs = load_seed_metrics(others)
         where = "`dvc exp show` and `dvc queue status`"
     missing = sorted(set(others) - set(runs))
     if missing:

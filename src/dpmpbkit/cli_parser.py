@@ -187,6 +187,10 @@ def build_parser() -> argparse.ArgumentParser:
                 "metrics/seeds/seed-N/. Writes metrics/claims.md; the README only with --update-readme.")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="seeds of the table")
     p.add_argument("--jobs", type=int, default=1, help="experiments run in parallel by the queue")
+    p.add_argument("--stages", nargs="+", metavar="STAGE",
+                   help="run only these stages (and what they need) per seed, and keep only the metric files they "
+                   "write; the seed's other files in metrics/seeds/seed-N/ stay (e.g. myoleg_push "
+                   "myoleg_generalisation: E11 alone)")
     p.add_argument("--no-run", action="store_true",
                    help="run nothing: the other seeds from metrics/seeds/seed-N/ (committed)")
     p.add_argument("--update-readme", action="store_true", help="also write the table into README.md's claims block")

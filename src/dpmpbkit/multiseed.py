@@ -32,10 +32,31 @@ def _dvc(*args: str, check: bool = True) -> str:
     return out.stdout
 
 
-def queue_seeds(seeds: list[int], jobs: int = 1, poll_s: float = 20.0, timeout_s: float = 4 * 3600) -> None:
-    """Queue and run the pipeline once per seed; returns when the queue is empty."""
+def stage_metric_files(stages: list[str], dvc_yaml: str | Path = "dvc.yaml") -> list[str]:
+    """The claims' metric files (names of ``METRIC_FILES``) that ``stages`` of dvc.yaml write."""
+    import yaml
+
+    defined = yaml.safe_load(Path(dvc_yaml).read_text())["stages"]
+    files = []
+    for stage in stages:
+        if stage not in defined:
+            raise ValueError(f"--stages {stage}: no such stage in {dvc_yaml} (a plain stage, not a foreach one)")
+        for out in defined[stage].get("metrics", []):
+            path = next(iter(out)) if isinstance(out, dict) else out
+            name = Path(path).stem
+            if name in METRIC_FILES:
+                files.append(name)
+    if not files:
+        raise ValueError(f"--stages {' '.join(stages)}: none of them writes a metric file the claims read")
+    return files
+
+
+def queue_seeds(seeds: list[int], jobs: int = 1, poll_s: float = 20.0, timeout_s: float = 4 * 3600,
+                stages: list[str] | None = None) -> None:
+    """Queue and run the pipeline (or only ``stages`` and what they need) once per seed;
+    returns when the queue is empty."""
     for seed in seeds:
-        _dvc("exp", "run", "--queue", "-n", f"seed-{seed}", "-S", f"seed={seed}")
+        _dvc("exp", "run", "--queue", "-n", f"seed-{seed}", "-S", f"seed={seed}", *(stages or []))
     # The queue's workers outlive `dvc queue start` and would hold a captured pipe open
     # until the queue is empty: give them no pipe.
     subprocess.run([sys.executable, "-m", "dvc", "queue", "start", "-j", str(jobs)], check=True,
@@ -65,20 +86,20 @@ def _walk(node):
             yield from _walk(v)
 
 
-def metric_files_at(rev: str, root: str | Path = ".") -> dict:
-    """The metric files (``METRIC_FILES``) as committed in ``rev``, whole: ``dvc exp show`` leaves
-    out list-valued metrics (online.json's p, for one)."""
+def metric_files_at(rev: str, root: str | Path = ".", files: list[str] | None = None) -> dict:
+    """The metric files (``METRIC_FILES``, or ``files``) as committed in ``rev``, whole: ``dvc exp
+    show`` leaves out list-valued metrics (online.json's p, for one)."""
     run = {}
-    for name in METRIC_FILES:
+    for name in files or METRIC_FILES:
         out = subprocess.run(["git", "show", f"{rev}:metrics/{name}.json"], cwd=root, capture_output=True, text=True)
         if out.returncode == 0:
             run[name] = json.loads(out.stdout)
     return run
 
 
-def gather_experiments(seeds: list[int]) -> dict[int, dict]:
-    """Metric files of the experiments named seed-<n> (found by ``dvc exp show --json``), read
-    from each experiment's commit."""
+def gather_experiments(seeds: list[int], files: list[str] | None = None) -> dict[int, dict]:
+    """Metric files (all, or ``files``) of the experiments named seed-<n> (found by ``dvc exp
+    show --json``), read from each experiment's commit."""
     shown = json.loads(_dvc("exp", "show", "--json", "--no-fetch") or "[]")
     found = {}
     for node in _walk(shown):
@@ -89,7 +110,7 @@ def gather_experiments(seeds: list[int]) -> dict[int, dict]:
             except ValueError:
                 continue
             if seed in seeds and seed not in found:
-                found[seed] = metric_files_at(node["rev"])
+                found[seed] = metric_files_at(node["rev"], files=files)
     return found
 
 

@@ -21,6 +21,12 @@ def wrong_pb_run(spine_deg: float, offset_deg: float) -> str:
     return f"proposed_pb_{spine_deg:g}_{offset_deg:g}".replace("-", "m")
 
 
+def wrong_pb_state(run: str) -> tuple[float, float]:
+    """The (spine, offset) of an E6 run name (the inverse of :func:`wrong_pb_run`)."""
+    spine, offset = run.removeprefix("proposed_pb_").split("_")
+    return float(spine.replace("m", "-")), float(offset.replace("m", "-"))
+
+
 def cost_variant_run(c_f: float, c_u: float) -> str:
     """E7: the Proposed model with loss weights (C_f, C_u), e.g. "proposed_cf0_cu3"."""
     return f"proposed_cf{c_f:g}_cu{c_u:g}"

@@ -105,8 +105,9 @@ def compare_values(old, new, where: str, report: Report) -> None:
 
 
 def _claim_id(claim: str) -> str:
-    """"C4" of "C4 E_z(Proposed) ...", "C12 (ours, E9, paper design)" of a C12 row."""
-    return claim.split(")")[0] + ")" if claim.startswith("C12") else claim.split()[0]
+    """"C4" of "C4 E_z(Proposed) ...", "C12 (ours, E9, paper design)" of a C12 row (on MyoLeg:
+    "E11/C4", "E11/C12 (ours, E9, ours design)")."""
+    return claim.split(")")[0] + ")" if claim.split("/")[-1].startswith("C12") else claim.split()[0]
 
 
 def _claims(metrics: dict, wrong_pb_states_deg) -> dict[str, str]:

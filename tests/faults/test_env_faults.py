@@ -47,7 +47,7 @@ def test_step_after_truncation_or_termination_raises_until_reset(env):
     ({"spine_deg": "3"}, "reset option spine_deg '3': must be a finite number"),
     ({"offset_deg": float("inf")}, "reset option offset_deg inf: must be a finite number"),
     ({"spine_deg": 50.0}, "spine pitch 50 deg"),
-    ({"shoe": "Flip-Flop"}, "reset option shoe 'Flip-Flop'"),
+    ({"shoe": "Flip-Flop"}, "reset options: shoe 'Flip-Flop' is not defined"),
     ({"spine": 3.0}, "unknown reset option"),
 ])
 def test_bad_reset_options_are_named(env, options, says):

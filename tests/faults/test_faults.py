@@ -167,7 +167,7 @@ def test_interrupting_a_run_exits_with_one_line_and_leaves_no_file(work, sig, st
 
 
 def test_a_diverged_simulation_is_a_fall_never_a_good_trial(work):
-    from dpmpbkit.analysis import push_metrics
+    from dpmpbkit.analysis.metrics import push_metrics
     from dpmpbkit.control import HoldController
     from dpmpbkit.robot import TENSION
 
@@ -183,9 +183,8 @@ def test_a_diverged_simulation_is_a_fall_never_a_good_trial(work):
 def test_a_diverging_collection_is_a_reset_counted_apart(monkeypatch):
     import dataclasses
 
-    from conftest import collect_with
     from dpmpbkit.loops import collection
-    from dpmpbkit.robot import Humanoid
+    from dpmpbkit.robot import Humanoid, sim_body_states
 
     class Blown(Humanoid):
         """Pushed with 1e9 N at the 4th control step after every stand-up."""
@@ -200,11 +199,16 @@ def test_a_diverging_collection_is_a_reset_counted_apart(monkeypatch):
                 self.schedule_push(1e9, 0.2)
             return super().step(theta_ref)
 
-    monkeypatch.setattr(collection, "Humanoid", Blown)
+    from dpmpbkit.config import COLLECTION_METHODS
+    from dpmpbkit.robot import humanoid_kind
+    from dpmpbkit.seeding import collection_key
+
     p = dataclasses.replace(PARAMS, robot=dataclasses.replace(PARAMS.robot, settle_s=0.5),
                             collect=dataclasses.replace(PARAMS.collect, steps_per_state=10, spine_pitch_deg=(0.0,),
                                                         ankle_offset_deg=(0.0,)))
-    ds = collect_with(p, "proposed")
+    kind = dataclasses.replace(humanoid_kind(p.robot, p.shoes), make=lambda body, seed: Blown(p.robot, p.shoes, body, seed))
+    ds = collection.collect("proposed", sim_body_states(p.collect), kind, p.collect, p.seed,
+                            collection_key(COLLECTION_METHODS.index("proposed"), "sim"), progress=False)
     assert ds.diverged.tolist() == [2] and ds.falls.tolist() == [0]  # steps 4 and 8 blow up; reset each time
     assert len(np.unique(ds.segment)) == 3 and np.isfinite(ds.s).all()
     assert not ds.transition_mask()[[3, 7]].any()  # no kept transition crosses a reset

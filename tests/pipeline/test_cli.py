@@ -7,7 +7,7 @@ import sys
 import pytest
 import yaml
 
-from dpmpbkit.analysis import push_metrics
+from dpmpbkit.analysis.metrics import push_metrics
 from dpmpbkit.cli import main
 from dpmpbkit.loops import PushRecord
 from dpmpbkit.robot import TENSION

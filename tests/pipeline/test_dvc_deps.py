@@ -27,12 +27,12 @@ def test_every_stage_lists_what_it_imports_and_nothing_else():
 
 
 # Stage modules shared by several stages: E1's collection (three experiments, and E11 on MyoLeg),
-# E2's training and E5's push tests (ours and E11's), and the robot a study runs on.
-SHARED = {"src/dpmpbkit/stages/e1_collect.py": {"collect", "collect_shoes", "collect_drawn", "myoleg_collect"},
+# E2's training, E5's push tests and E9's grid (ours and E11's).
+COLLECT = {"collect", "collect_shoes", "collect_drawn", "myoleg_collect", "myoleg_collect_drawn"}
+SHARED = {"src/dpmpbkit/stages/e1_collect.py": COLLECT,
           "src/dpmpbkit/stages/e2_train.py": {"train", "myoleg_train"},
           "src/dpmpbkit/stages/e5_push.py": {"push", "myoleg_push"},
-          "src/dpmpbkit/stages/study.py": {"collect", "collect_shoes", "collect_drawn", "myoleg_collect", "train",
-                                           "myoleg_train", "push", "myoleg_push"}}
+          "src/dpmpbkit/stages/e9_generalisation.py": {"generalisation", "myoleg_generalisation"}}
 
 
 def test_each_stage_module_belongs_to_its_stage_only():
@@ -58,7 +58,7 @@ def test_a_figure_module_is_a_dep_of_the_stages_that_draw_with_it_only():
         for dep in listed:
             owners.setdefault(dep, set()).add(name)
     analysis = "src/dpmpbkit/analysis/"
-    assert owners[analysis + "plotting_generalisation.py"] == {"generalisation"}
+    assert owners[analysis + "plotting_generalisation.py"] == {"generalisation", "myoleg_generalisation"}
     assert owners[analysis + "plotting_rate.py"] == {"control_rate"}
     assert owners[analysis + "clips.py"] == {"render"}
     assert owners[analysis + "claims.py"] == {"summary", "report"}

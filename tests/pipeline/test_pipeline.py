@@ -38,7 +38,10 @@ SMALL = {
     "myoleg_study": {"collect": {"steps_per_state": 12, "spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 1.0]},
                      "push": {"trials": 1, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0],
                               "pd_tuning_kd": [0.0], "pd_tuning_trials": 1},
-                     "train_epochs": 2},
+                     "train_epochs": 2, "drawn_states": {"n_states": 3},
+                     "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 0.5], "trials": 1,
+                                        "standing_steps": 4, "online_repeats": 2, "workers": 2,
+                                        "online_pb_prior": {"ours": 1e-4}, "control_epochs": {"ours": 2}}},
 }
 
 
@@ -100,6 +103,9 @@ def test_every_stage_writes_its_outputs(pipeline):
         assert (pipeline / f"figures/{fig}.png").stat().st_size > 5_000, fig
     myoleg = json.loads((pipeline / "metrics/myoleg_control.json").read_text())
     assert {"none", "pd1", "pd2", "pd_tuned", "proposed"} <= set(myoleg)
+    e9 = json.loads((pipeline / "metrics/myoleg_generalisation.json").read_text())["summary"]
+    assert {"none", "pd_tuned", "ours_online", "ours_nearest"} <= set(e9) and e9["none"]["states"] == 2
+    assert (pipeline / "figures/myoleg_generalisation.png").stat().st_size > 5_000
 
 
 def test_metric_files_have_the_named_keys(pipeline):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import collect_with
-from dpmpbkit.analysis import collect_metrics
+from dpmpbkit.analysis.metrics import collect_metrics
 from dpmpbkit.data import Dataset
 from dpmpbkit.robot import humanoid_kind
 from dpmpbkit.stages import e1_collect

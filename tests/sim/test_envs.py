@@ -145,3 +145,33 @@ def test_the_studys_designs_act_in_the_env_through_design_agent():
     pd = controllers.load("pd_tuned", PARAMS, control_setup_path=ROOT / "metrics" / "control_setup.json")
     ret, info = episode(pd.factory())
     assert np.isfinite(ret) and not info["fell"] and info["theta_ref"] != 0.0
+
+
+def test_the_myoleg_env_passes_both_checkers_and_refuses_what_myoleg_cannot_be():
+    import warnings
+
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    from dpmpbkit.envs import MYOLEG_ENV_ID
+
+    short = dataclasses.replace(PARAMS, myoleg_study=dataclasses.replace(
+        PARAMS.myoleg_study, push=dataclasses.replace(PARAMS.myoleg_study.push, steps=4, standing_steps=2)))
+    env = gym.make(MYOLEG_ENV_ID, params=short, normalize_obs=True, max_episode_steps=4)
+    assert env.spec.max_episode_steps == 4 and gym.spec(MYOLEG_ENV_ID).max_episode_steps == PARAMS.myoleg_study.push.steps
+    check_env(env.unwrapped)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check_env(env.unwrapped)
+    obs, info = env.reset(seed=0, options={"spine_deg": 5.0, "offset_deg": -1.0})
+    assert obs.shape == (26,) and info["body_state"] == "spine+5_offset-1_Barefoot"
+    obs, reward, terminated, truncated, info = env.step(env.unwrapped.action_of(0.0))
+    assert -0.05 < reward <= 0 and not terminated
+    with pytest.raises(ValueError, match="torso lean 12"):
+        env.reset(options={"spine_deg": 12.0})
+    with pytest.raises(ValueError, match="ankle offset 3"):
+        env.reset(options={"offset_deg": 3.0})
+    with pytest.raises(ValueError, match="one floor"):
+        env.reset(options={"shoe": "Hard-Bare"})
+    with pytest.raises(ValueError, match="no such link"):
+        env.reset(options={"link": "chest"})
+    env.close()

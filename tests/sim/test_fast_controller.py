@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from conftest import collect_with, push_with, standing
-from dpmpbkit.analysis import push_metrics
+from dpmpbkit.analysis.metrics import push_metrics
 from dpmpbkit.control import GradientBalanceController, ReferenceGradientController
 from dpmpbkit.model import train_dpmpb
 from dpmpbkit.robot import STATE_LAYOUT, TENSION

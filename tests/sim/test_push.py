@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import push_with, standing
-from dpmpbkit.analysis import ZMP_BOUND_M, push_metrics
+from dpmpbkit.analysis.metrics import ZMP_BOUND_M, push_metrics
 from dpmpbkit.control import HoldController
 from dpmpbkit.loops import PushRecord
 from dpmpbkit.robot import TENSION

@@ -203,7 +203,7 @@ def test_shoes_differ_in_the_zmp_response_to_the_same_push(params):
     the hard pair and the soft pair each closer within than across."""
     import dataclasses
 
-    from dpmpbkit.analysis import zmp_error
+    from dpmpbkit.analysis.metrics import zmp_error
     from dpmpbkit.control import HoldController
 
     p = dataclasses.replace(params, push=dataclasses.replace(params.push, standing_steps=2))

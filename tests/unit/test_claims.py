@@ -125,3 +125,48 @@ def test_an_experiments_metric_files_are_read_whole_from_its_commit(tmp_path):
     rev = subprocess.run(git + ["rev-parse", "HEAD"], check=True, capture_output=True, text=True).stdout.strip()
     (tmp_path / "metrics" / "online.json").write_text("{}")  # the work tree differs: the commit counts
     assert metric_files_at(rev, tmp_path) == {"online": online}
+
+
+def _myoleg_e9(ours_ratio: float, pd_ratio: float, worse: int = 0, falls: int = 0, gap_se: float = 0.02) -> dict:
+    ours = {"mean_ratio": ours_ratio, "worst_ratio": 1.0, "states_worse_than_none": worse, "states_better_than_none": 20,
+            "falls": falls, "states": 25, "mean_ratio_minus_pd": ours_ratio - pd_ratio, "mean_ratio_minus_pd_se": gap_se}
+    pd = dict(ours, mean_ratio=pd_ratio, mean_ratio_minus_pd=0.0)
+    return {"summary": {"ours_online": ours, "pd_tuned": pd}}
+
+
+def test_the_claims_on_myoleg_are_their_own_rows_and_c13_asks_for_a_clear_win_over_the_pd():
+    """E11: C4-C9 and C12 again from myoleg_*.json (rows E11/C...), and C13 (ours)."""
+    wrong_myoleg = ((-5.0, -1.0), (5.0, 1.0))
+    myoleg = run(ez_proposed=0.2, ez_none=0.35)["control"]
+    for spine, offset in WRONG:  # MyoLeg's own wrong states (read off the run names)
+        myoleg[wrong_pb_run(*wrong_myoleg[WRONG.index((spine, offset))])] = myoleg.pop(wrong_pb_run(spine, offset))
+    rows = {r.claim.split()[0]: r.verdict for r in evaluate_claims(
+        [dict(run(), myoleg_control=myoleg, myoleg_generalisation=_myoleg_e9(0.6, 0.7))], WRONG)}
+    assert rows["E11/C4"] == "holds" and rows["E11/C7"] == "holds" and rows["E11/C12"] == "holds"
+    assert rows["C13"] == "holds" and rows["C4"] == "holds"
+
+    def c13(**kw):
+        e9 = _myoleg_e9(**kw)
+        return {r.claim.split()[0]: r.verdict for r in evaluate_claims(
+            [dict(run(), myoleg_control=myoleg, myoleg_generalisation=e9)], WRONG)}["C13"]
+
+    assert c13(ours_ratio=0.68, pd_ratio=0.7) == "does not hold"  # inside two standard errors
+    assert c13(ours_ratio=0.6, pd_ratio=0.7, worse=1) == "does not hold"
+    assert c13(ours_ratio=0.6, pd_ratio=0.7, falls=1) == "does not hold"
+    assert c13(ours_ratio=0.8, pd_ratio=0.7) == "does not hold"
+    unmeasured = {r.claim.split()[0]: r.verdict for r in evaluate_claims([run()], WRONG)}
+    assert unmeasured["C13"] == "not measured" and "E11/C4" not in unmeasured
+
+
+def test_claims_stages_keep_only_the_metric_files_those_stages_write():
+    import pytest
+
+    from conftest import ROOT
+    from dpmpbkit.multiseed import stage_metric_files
+
+    assert stage_metric_files(["myoleg_push", "myoleg_generalisation"], ROOT / "dvc.yaml") == [
+        "myoleg_control", "myoleg_generalisation"]
+    with pytest.raises(ValueError, match="no such stage"):
+        stage_metric_files(["myoleg_pushh"], ROOT / "dvc.yaml")
+    with pytest.raises(ValueError, match="none of them writes"):
+        stage_metric_files(["render"], ROOT / "dvc.yaml")

@@ -9,7 +9,7 @@ from stage_imports import SRC, _imports_of_source, module_file  # noqa: E402
 
 # floor of each top-level part of the package (STYLE.md): a module may import only its own
 # floor's modules and lower floors.
-FLOORS = {"config": 1, "io": 1, "seeding": 1, "names": 1, "machine": 1, "robot": 2, "data": 3, "control": 3, "model": 4,
+FLOORS = {"config": 1, "io": 1, "seeding": 1, "names": 1, "machine": 1, "robot": 2, "study": 2.5, "data": 3, "control": 3, "model": 4,
           "analysis": 4, "loops": 5, "envs": 5, "stages": 6, "controllers": 5.5, "cli": 7, "bench": 7, "bench_rates": 7, "bench_kernels": 7, "multiseed": 7, "verify": 7, "cli_parser": 7, "cli_controllers": 7, "__main__": 7}
 
 
@@ -74,6 +74,7 @@ def test_no_module_over_350_lines():
 def test_each_layer_exports_its_public_api():
     import importlib
 
-    for layer in ("robot", "control", "model", "loops", "analysis"):
+    # analysis, like stages, is a package of modules imported by name (a stage depends on those it uses)
+    for layer in ("robot", "control", "model", "loops"):
         package = importlib.import_module(f"dpmpbkit.{layer}")
         assert package.__all__ and all(hasattr(package, n) for n in package.__all__), layer

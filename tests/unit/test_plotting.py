@@ -11,7 +11,8 @@ def _result(biases: dict[str, float]):
     states = [{"spine_deg": sp, "offset_deg": off,
                "standing_z_error": {run: {"bias_m": b + 0.001 * off, "rms_m": 0.0} for run, b in biases.items()}}
               for sp in (0.0, 5.0) for off in (-5.0, 0.0, 5.0)]
-    return types.SimpleNamespace(states=states, grid=((0.0, 5.0), (-5.0, 0.0, 5.0)))
+    return types.SimpleNamespace(states=states, grid=((0.0, 5.0), (-5.0, 0.0, 5.0)),
+                                 axis_labels=("spine pitch", "ankle offset"))
 
 
 def test_designs_with_the_same_curve_share_a_panel_and_others_do_not():

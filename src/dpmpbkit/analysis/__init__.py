@@ -1,9 +1,4 @@
-"""Floor 4, analysis: metrics of the study (plain functions of recorded data), the PB space
-(PCA, Procrustes, read-off), figures and the claims table. Imports config, io, robot, data
-and names."""
-
-from .metrics import ZMP_BOUND_M, collect_metrics, push_metrics, tension_change, zmp_error
-from .pb_space import AffineStateReadout, grid_disparity, pb_pca
-
-__all__ = ["ZMP_BOUND_M", "collect_metrics", "push_metrics", "tension_change", "zmp_error", "AffineStateReadout",
-           "grid_disparity", "pb_pca"]
+"""Floor 4, analysis: metrics of the study (plain functions of recorded data: ``analysis.metrics``),
+the PB space (PCA, Procrustes, read-off: ``analysis.pb_space``), figures, tables, the report and
+the claims table. Imports config, io, robot, data and names. This package imports none of its
+modules, so a stage depends only on the ones it uses."""

@@ -13,12 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..names import cost_variant_run, shoe_state_key, wrong_pb_run
+from ..names import cost_variant_run, shoe_state_key, wrong_pb_run, wrong_pb_state
 from .metrics import clearly_below
 
 
 # the metric files the claims read (metrics/<name>.json)
-METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation", "control_rate")
+METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation", "control_rate",
+                "myoleg_control", "myoleg_generalisation")
+MYOLEG = "E11/"  # the paper's claims measured again on MyoLeg (E11): "E11/C4 ...", ...
 
 
 def read_metric_files(metrics_dir) -> dict:
@@ -137,6 +139,17 @@ def evaluate_claims(runs: list[dict], wrong_pb_states_deg) -> list[ClaimRow]:
                          f"state read off online p, error [deg] R {_ms(v[:, 0])}, G {_ms(v[:, 1])}, P {_ms(v[:, 2])}",
                          held, len(v)))
 
+    rows.extend(_push_claims(runs, wrong_pb_states_deg))
+    rows.append(_shoe_claim(runs))
+    rows.append(_rate_claim(runs))
+    rows.extend(_generalisation_claims(runs))
+    rows.extend(_myoleg_claims(runs))
+    return rows
+
+
+def _push_claims(runs: list[dict], wrong_pb_states_deg) -> list[ClaimRow]:
+    """C4-C9 from each run's ``control`` file (E5-E7)."""
+    rows = []
     # Comparisons of E_z (E_f) count only when the gap exceeds twice its standard error
     # over the trials ("clearly"); a gap inside the trial-to-trial spread is no evidence.
     v = _collect(runs, ["control/proposed/E_z", "control/none/E_z"])
@@ -177,9 +190,34 @@ def evaluate_claims(runs: list[dict], wrong_pb_states_deg) -> list[ClaimRow]:
     rows.append(ClaimRow("C9 C_f 0 -> 1 clearly lowers E_f", "E_f falls to 0.674 (smaller than with C_f = 0)",
                          f"E_f {_ms(v[:, 0])} N vs {_ms(v[:, 1])} N (ratio {_ms(ratio)})", int(ok.sum()), len(ok)))
 
-    rows.append(_shoe_claim(runs))
-    rows.append(_rate_claim(runs))
-    rows.extend(_generalisation_claims(runs))
+    return rows
+
+
+def _myoleg_claims(runs: list[dict]) -> list[ClaimRow]:
+    """C4-C9, C12 and C13 (ours) on MyoLeg (E11), from myoleg_control.json and
+    myoleg_generalisation.json; the rows measured on our robot too start with :data:`MYOLEG`."""
+    myoleg = [{"control": r["myoleg_control"], **({"generalisation": r["myoleg_generalisation"]}
+                                                   if "myoleg_generalisation" in r else {})}
+              for r in runs if "myoleg_control" in r]
+    wrong = sorted({k for r in myoleg for k in r["control"] if k.startswith("proposed_pb_")})
+    rows = _push_claims(myoleg, [wrong_pb_state(k) for k in wrong]) if len(wrong) == 2 else []
+    rows += _generalisation_claims(myoleg) if any("generalisation" in r for r in myoleg) else []
+    for row in rows:
+        row.claim = MYOLEG + row.claim
+    measured = [r["generalisation"]["summary"] for r in myoleg if "generalisation" in r]
+    per_seed = [(s["ours_online"], s["pd_tuned"]) for s in measured if "ours_online" in s]
+    held = sum(int(m["mean_ratio_minus_pd"] < 0 and m["mean_ratio_minus_pd_se"] is not None
+                   and -m["mean_ratio_minus_pd"] > 2 * m["mean_ratio_minus_pd_se"]
+                   and m["states_worse_than_none"] == 0 and m["falls"] == 0) for m, _ in per_seed)
+    ours = ("not measured" if not per_seed else
+            f"mean E_z/E_z(None): DPMPB {_ms([m['mean_ratio'] for m, _ in per_seed])}, tuned PD "
+            f"{_ms([pd['mean_ratio'] for _, pd in per_seed])} (difference {_ms([m['mean_ratio_minus_pd'] for m, _ in per_seed])}"
+            f", SE over states {_ms([m['mean_ratio_minus_pd_se'] or 0.0 for m, _ in per_seed])}); states clearly worse "
+            f"than None {_ms([m['states_worse_than_none'] for m, _ in per_seed])} of {per_seed[0][0]['states']}; falls "
+            f"DPMPB {_ms([m['falls'] for m, _ in per_seed])}, tuned PD {_ms([pd['falls'] for _, pd in per_seed])}")
+    rows.append(ClaimRow("C13 (ours, E11) on MyoLeg, DPMPB with online p (ours design) clearly beats the tuned PD on "
+                         "average over the E9 grid, with no state clearly worse than None and no falls",
+                         "the paper's promise on a musculoskeletal model we did not write", ours, held, len(per_seed)))
     return rows
 
 

@@ -84,9 +84,9 @@ def plot_generalisation(result, kind: str = "online"):
         ax.set_xticks(range(len(offsets)), [f"{v:g}" for v in offsets], fontsize=7.5)
         ax.set_yticks(range(len(spines)), [f"{v:g}" for v in spines], fontsize=7.5)
         if k // cols == rows - 1 or k + cols >= len(runs):
-            ax.set_xlabel(r"ankle offset $\theta^{offset}_{a-p}$ [deg]", fontsize=8)
+            ax.set_xlabel(f"{result.axis_labels[1]} [deg]", fontsize=8)
         if k % cols == 0:
-            ax.set_ylabel(r"spine pitch $\theta_{s-p}$ [deg]", fontsize=8)
+            ax.set_ylabel(f"{result.axis_labels[0]} [deg]", fontsize=8)
     for k in range(len(runs), rows * cols):
         axes[k // cols, k % cols].set_visible(False)
     cbar = fig.colorbar(mesh, ax=axes.ravel().tolist(), shrink=0.6, pad=0.02)
@@ -141,14 +141,14 @@ def plot_standing_bias(result):
             for k, sp in enumerate(spines):
                 bias = [index[(sp, off)]["standing_z_error"][f"{row[c][0]}_{kind}"]["bias_m"] * 100 for off in offsets]
                 ax.plot(offsets, bias, "o-", ms=3, lw=1.0, color=plt.cm.viridis(k / max(1, len(spines) - 1)),
-                        label=f"spine {sp:g}°")
+                        label=f"{result.axis_labels[0].split(' ')[0]} {sp:g}°")
             ax.axhline(0, color="0.4", lw=0.6)
             plural = "s" if len(row[c]) > 1 else ""
             ax.set_title(f"{' / '.join(row[c])} design{plural}{_models(result, row[c][0])}:\n"
                          f"{CONTROLLER_LABELS.get(kind, kind)}", fontsize=8)
             ax.grid(alpha=0.3)
             if r == len(rows) - 1 or c >= bottom:  # the lowest panel of its column
-                ax.set_xlabel(r"ankle offset $\theta^{offset}_{a-p}$ [deg]")
+                ax.set_xlabel(f"{result.axis_labels[1]} [deg]")
                 ax.xaxis.set_tick_params(labelbottom=True)
         axes[r, 0].set_ylabel("standing 1-step $z_x$ bias [cm]")
     axes[0, 0].legend(fontsize=6, loc="best")

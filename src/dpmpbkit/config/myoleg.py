@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from .base import _check
+from .experiments import DrawnStatesParams, GeneralisationParams
 from .sections import CollectParams, NoiseParams, PushParams
 
 
@@ -92,6 +93,13 @@ class MyoLegStudyParams:
     collect: CollectParams  # spine_pitch_deg is the torso lean (hip flexion), shoe the floor
     push: PushParams  # body_state_deg (lean, offset); link a MyoLeg body
     train_epochs: int
+    train_runs: dict[str, str]  # the runs of train_runs trained on MyoLeg -> their data (train_runs' data)
+    drawn_states: DrawnStatesParams  # ours (E9 on MyoLeg): spine_pitch_range_deg is the torso lean's
+    generalisation: GeneralisationParams  # E9 on MyoLeg: its grid (lean, offset), designs and settings
 
     def __post_init__(self):
         _check(self.train_epochs >= 1, "train_epochs", "must be >= 1")
+        for name, design in self.generalisation.designs.items():
+            for run in design.runs:
+                _check(run in self.train_runs, f"generalisation.designs.{name}",
+                       f"run {run!r} is not trained on MyoLeg (myoleg_study.train_runs)")

@@ -71,6 +71,9 @@ class Params:
                 f"{name!r} is not <shoe>/<posture> with a known shoe and posture",
             )
         study = self.myoleg_study
+        for run, data in study.train_runs.items():
+            _check(run in self.train_runs and self.train_runs[run].data == data, f"myoleg_study.train_runs.{run}",
+                   f"must name a run of train_runs with its data ({data!r})")
         _check(study.collect.shoe == self.myoleg.floor, "myoleg_study.collect.shoe",
                f"{study.collect.shoe!r} is not myoleg.floor ({self.myoleg.floor!r}): MyoLeg stands on its one floor")
         n = study.push.duration_s / self.myoleg.timestep_s

@@ -39,30 +39,18 @@ from gymnasium import spaces
 
 from ..analysis.metrics import ZMP_BOUND_M
 from ..config import ConfigError, Params, load_params, replace_checked
-from ..robot import N_MUSCLES, N_ZMP, PAD_X, ZMP, BodyState, Humanoid, check_body_state, check_link
-from ..robot import kept
-from ..robot.mjcf import FOOT_HALF_WIDTH_Y, PAD_Y
+from ..robot import ZMP, BodyState
+from ..study import study_of
 
 # reset option -> the params.yaml key whose rule it meets
 PUSH_OPTIONS = {"force_n": "force_n", "duration_s": "duration_s", "link": "link"}
 ANGLE_OPTIONS = ("spine_deg", "offset_deg", "elbow_deg")
 
 
-def state_bounds(humanoid: Humanoid) -> tuple[np.ndarray, np.ndarray]:
-    """What s = (z, f, l) can read, (low, high): the ZMP within the sole pads' reach plus 6 cm
-    (the feet may slide after a push); tensions in [0, the muscles' maximum] (pull-only
-    actuators, force-limited); lengths within the robot's muscle-length map over the ankle's
-    pitch range, widened by 3 cm for roll; each widened by 5 standard deviations of its
-    sensor noise. Readings outside (a robot falling over) are clipped into them."""
-    noise, robot = humanoid.params.noise, humanoid.params
-    reach = max(max(abs(x) for x in PAD_X), FOOT_HALF_WIDTH_Y + max(abs(y) for y in PAD_Y))
-    z = np.full(N_ZMP, reach + 0.06 + 5 * noise.zmp_m)
-    _, _, lengths = kept.compiled(humanoid.xml)
-    low = np.concatenate([-z, np.full(N_MUSCLES, -5 * noise.tension_n),
-                          lengths.min(axis=0) - 0.03 - 5 * noise.length_m])
-    high = np.concatenate([z, np.full(N_MUSCLES, robot.muscle_max_tension_n + 5 * noise.tension_n),
-                           lengths.max(axis=0) + 0.03 + 5 * noise.length_m])
-    return low, high
+def state_bounds(robot) -> tuple[np.ndarray, np.ndarray]:
+    """What s = (z, f, l) of ``robot`` (a :class:`~dpmpbkit.robot.Plant`) can read, (low, high):
+    its own ``sensor_bounds()``. Readings outside (a robot falling over) are clipped into them."""
+    return robot.sensor_bounds()
 
 
 def _number(name: str, value) -> float:
@@ -72,7 +60,8 @@ def _number(name: str, value) -> float:
 
 
 class BalanceEnv(gym.Env):
-    """Push recovery of the simulated musculoskeletal humanoid (``dpmpbkit/Balance-v0``).
+    """Push recovery of the simulated musculoskeletal humanoid (``dpmpbkit/Balance-v0``), or of
+    MyoLeg with ``robot="myoleg"`` (``dpmpbkit/MyoLegBalance-v0``; E11's sections of params.yaml).
 
     ``reset(seed=..., options={...})`` options (all optional): ``spine_deg``,
     ``offset_deg``, ``elbow_deg``, ``shoe``, ``force_n``, ``link``, ``duration_s``,
@@ -84,21 +73,22 @@ class BalanceEnv(gym.Env):
 
     def __init__(self, params: Params | str = "params.yaml", spine_deg: float = 0.0, offset_deg: float = 0.0,
                  elbow_deg: float = 0.0, shoe: str | None = None, render_mode: str | None = None,
-                 normalize_obs: bool = False):
+                 normalize_obs: bool = False, robot: str = "humanoid"):
         self.params = load_params(params) if isinstance(params, str) else params
+        self.study = study_of(robot, self.params)
+        self.plant = self.study.plant
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode {render_mode!r}: only 'rgb_array' (or None)")
         self.render_mode = render_mode
-        if shoe is not None and shoe not in self.params.shoes:
-            raise ValueError(f"shoe {shoe!r}: not one of {sorted(self.params.shoes)}")
+        push = self.study.push
         self.defaults = {"spine_deg": spine_deg, "offset_deg": offset_deg, "elbow_deg": elbow_deg,
-                         "shoe": shoe or self.params.collect.shoe, "force_n": self.params.push.force_n,
-                         "link": self.params.push.link, "duration_s": self.params.push.duration_s,
-                         "push_phase_s": None}
-        c = self.params.collect
+                         "shoe": shoe or self.study.collect.shoe, "force_n": push.force_n,
+                         "link": push.link, "duration_s": push.duration_s, "push_phase_s": None}
+        self.plant.check_body_state(BodyState(spine_deg, offset_deg, elbow_deg, self.defaults["shoe"]))
+        c = self.study.collect
         self.theta_bounds = (float(c.theta_min_rad), float(c.theta_max_rad))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-        probe = Humanoid(self.params.robot, self.params.shoes, BodyState(0.0, 0.0, 0.0, self.defaults["shoe"]), seed=0)
+        probe = self.plant(BodyState(0.0, 0.0, 0.0, self.defaults["shoe"]), 0)
         self.state_low, self.state_high = state_bounds(probe)  # the sensors' range, in SI units
         self.normalize_obs = bool(normalize_obs)
         if self.normalize_obs:
@@ -106,7 +96,11 @@ class BalanceEnv(gym.Env):
         else:
             self.observation_space = spaces.Box(self.state_low.astype(np.float32), self.state_high.astype(np.float32),
                                                 dtype=np.float32)
-        self.metadata = dict(self.metadata, render_fps=1.0 / self.params.robot.control_period_s)
+        renders = self.plant.name == "humanoid"  # the camera draws our humanoid's soles and ZMP; MyoLeg: not yet
+        if render_mode is not None and not renders:
+            raise ValueError(f"render_mode {render_mode!r}: {self.plant.name} has no camera yet (only None)")
+        self.metadata = dict(self.metadata, render_fps=1.0 / self.plant.control_period_s,
+                             render_modes=["rgb_array"] if renders else [])
         self.humanoid = None
         self._camera = None
 
@@ -119,8 +113,7 @@ class BalanceEnv(gym.Env):
         o.update(options or {})
         push = self._checked(o)
         self.body = BodyState(o["spine_deg"], o["offset_deg"], o["elbow_deg"], o["shoe"])
-        self.humanoid = Humanoid(self.params.robot, self.params.shoes, self.body,
-                                 seed=int(self.np_random.integers(2 ** 31)))
+        self.humanoid = self.plant(self.body, int(self.np_random.integers(2 ** 31)))
         if self._camera is not None:
             self._camera.close()
             self._camera = None
@@ -143,12 +136,14 @@ class BalanceEnv(gym.Env):
         params they give. The push options meet the rules of their params.yaml keys."""
         for name in ANGLE_OPTIONS:
             o[name] = _number(name, o[name])
-        check_body_state(o["spine_deg"], o["offset_deg"], o["elbow_deg"])
-        if o["shoe"] not in self.params.shoes:
-            raise ValueError(f"reset option shoe {o['shoe']!r}: not one of {sorted(self.params.shoes)}")
         try:
-            push = replace_checked(self.params.push, "push", **{key: o[name] for name, key in PUSH_OPTIONS.items()})
-            check_link(push.link)
+            self.plant.check_body_state(BodyState(o["spine_deg"], o["offset_deg"], o["elbow_deg"], o["shoe"]))
+        except ValueError as exc:
+            raise ValueError(f"reset options: {exc}") from None
+        try:
+            push = replace_checked(self.study.push, "push", **{key: o[name] for name, key in PUSH_OPTIONS.items()})
+            if push.link not in self.plant.links:
+                raise ValueError(f"link {push.link}: no such link (the robot's links are {', '.join(self.plant.links)})")
         except (ConfigError, ValueError) as exc:
             text = str(exc)
             for name, key in PUSH_OPTIONS.items():
@@ -158,7 +153,7 @@ class BalanceEnv(gym.Env):
             raise ValueError(f"reset options: {text}") from None
         if o["push_phase_s"] is not None:
             o["push_phase_s"] = phase = _number("push_phase_s", o["push_phase_s"])
-            episode_s = push.steps * self.params.robot.control_period_s
+            episode_s = push.steps * self.plant.control_period_s
             if not 0.0 <= phase < episode_s:
                 raise ValueError(f"reset option push_phase_s {phase:g}: must be in [0, {episode_s:g}) s, within the "
                                  f"episode's {push.steps} control steps (else the push never comes)")
@@ -196,7 +191,7 @@ class BalanceEnv(gym.Env):
         obs = self.humanoid.step(u)
         self.theta_ref, self.s = u, np.asarray(obs, dtype=float).copy()
         self.t += 1
-        steps = self.params.push.steps
+        steps = self.study.push.steps
         if self.humanoid.fallen:
             self.fell = True
             cost = ZMP_BOUND_M * (steps - self.t + 1)

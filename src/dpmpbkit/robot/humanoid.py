@@ -311,6 +311,22 @@ class Humanoid:
         q = self.data.qpos
         return 0.5 * (q[self._qadr["ankle_pitch_l"]] + q[self._qadr["ankle_pitch_r"]])
 
+    def sensor_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """What s = (z, f, l) can read, (low, high): the ZMP within the sole pads' reach plus 6 cm
+        (the feet may slide after a push); tensions in [0, the muscles' maximum] (pull-only
+        actuators, force-limited); lengths within the robot's muscle-length map over the ankle's
+        pitch range, widened by 3 cm for roll; each widened by 5 standard deviations of its
+        sensor noise."""
+        noise = self.params.noise
+        reach = max(max(abs(x) for x in mjcf.PAD_X), mjcf.FOOT_HALF_WIDTH_Y + max(abs(y) for y in mjcf.PAD_Y))
+        z = np.full(N_ZMP, reach + 0.06 + 5 * noise.zmp_m)
+        lengths = self._length_map
+        low = np.concatenate([-z, np.full(N_MUSCLES, -5 * noise.tension_n),
+                              lengths.min(axis=0) - 0.03 - 5 * noise.length_m])
+        high = np.concatenate([z, np.full(N_MUSCLES, self.params.muscle_max_tension_n + 5 * noise.tension_n),
+                               lengths.max(axis=0) + 0.03 + 5 * noise.length_m])
+        return low, high
+
     def observe(self) -> np.ndarray:
         """s = (z, f, l): ZMP (m), muscle tensions (N), muscle lengths (m), with seeded sensor noise."""
         noise = self.params.noise

@@ -28,7 +28,7 @@ from . import kept
 from .body_state import BodyState
 from .humanoid import DIVERGENCE_WARNINGS, MAX_SPEED
 from .myoleg_model import (FOOT_BODIES, FORWARD_LEFT_UP, LENGTH_TABLE_RAD, LINKS, ROBOT_NAME, SIDES,  # noqa: F401
-                           check_body_state, compiled, state_labels)
+                           SUPPORT_AHEAD_M, check_body_state, compiled, state_labels)
 
 class MyoLeg:
     """MyoLeg in one body state: ``spine_pitch_deg`` is the torso lean (hip flexion),
@@ -283,6 +283,21 @@ class MyoLeg:
     def muscle_length(self) -> np.ndarray:
         """l: the state muscles' lengths (m)."""
         return self.data.actuator_length[self._state_muscles].copy()
+
+    def sensor_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """What s = (z, f, l) can read, (low, high): the centre of pressure within +-(the foot's
+        reach ahead of the ankle + 6 cm), tensions in [0, twice the largest peak isometric force]
+        (a muscle lengthened fast pulls up to 1.4 x F0, plus its passive force), lengths within
+        the length table over the ankle's +-0.5 rad, widened by 3 cm for the subtalar joint;
+        each widened by 5 standard deviations of its sensor noise."""
+        noise, n = self.params.noise, self._state_muscles.size
+        z = np.full(2, SUPPORT_AHEAD_M + 0.06 + 5 * noise.zmp_m)
+        columns = [list(self._muscles).index(i) for i in self._state_muscles]
+        lengths = self._length_table[:, columns]
+        f_max = 2.0 * float(self.model.actuator_gainprm[self._state_muscles, 2].max())
+        low = np.concatenate([-z, np.full(n, -5 * noise.tension_n), lengths.min(axis=0) - 0.03 - 5 * noise.length_m])
+        high = np.concatenate([z, np.full(n, f_max + 5 * noise.tension_n), lengths.max(axis=0) + 0.03 + 5 * noise.length_m])
+        return low, high
 
     def observe(self) -> np.ndarray:
         """s = (z, f, l) with seeded sensor noise."""

@@ -21,6 +21,7 @@ LEAN_RANGE_DEG = (-10.0, 10.0)  # torso lean (hip flexion) this plant was measur
 OFFSET_RANGE_DEG = (-1.5, 1.5)  # ankle offset: 1.7 cm/deg of standing CoP; +-1.5 deg stood at lean 0
 FOOT_BODIES = tuple(f"{b}_{s}" for b in ("calcn", "toes") for s in SIDES)
 LENGTH_TABLE_RAD = np.linspace(-0.5, 0.5, 201)  # ankle angles of the l_target table
+SUPPORT_AHEAD_M = 0.163  # the foot's contact points reach this far ahead of the ankle (4 cm behind it)
 
 
 def state_labels(myoleg: MyoLegParams) -> tuple[str, ...]:

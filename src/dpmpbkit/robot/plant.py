@@ -35,6 +35,9 @@ class Plant(Protocol):
                       delay_s: float = 0.0, link: str = "chest") -> int:
         """Push ``link`` along ``direction`` (forward, left, up: the robot's own axes) during the next steps."""
 
+    def sensor_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high): what s can read."""
+
     @property
     def fallen(self) -> bool:
         """True once the robot has fallen (or its simulation diverged)."""
@@ -51,6 +54,7 @@ class PlantKind:
     links: tuple[str, ...]  # bodies a push may act on
     make: Callable[[BodyState, int], Plant]
     check_body_state: Callable[[BodyState], None]  # ValueError naming what this robot cannot take
+    axis_labels: tuple[str, str]  # what a body state's spine_pitch_deg and ankle_offset_deg are on it
 
     def __call__(self, body: BodyState, seed: int) -> Plant:
         return self.make(body, seed)
@@ -69,7 +73,8 @@ def humanoid_kind(robot: RobotParams, shoes: dict[str, ShoeParams]) -> PlantKind
             raise ValueError(f"shoe {body.shoe!r} is not defined; known shoes: {sorted(shoes)}")
 
     return PlantKind(ROBOT_NAME, robot.control_period_s, robot.timestep_s, STATE_LABELS, tuple(LINKS),
-                     lambda body, seed: Humanoid(robot, shoes, body, seed), check)
+                     lambda body, seed: Humanoid(robot, shoes, body, seed), check,
+                     (r"spine pitch $\theta_{s-p}$", r"ankle offset $\theta^{offset}_{a-p}$"))
 
 
 def myoleg_kind(myoleg: MyoLegParams) -> PlantKind:
@@ -78,4 +83,5 @@ def myoleg_kind(myoleg: MyoLegParams) -> PlantKind:
 
     return PlantKind(module.ROBOT_NAME, myoleg.control_period_s, myoleg.timestep_s, module.state_labels(myoleg),
                      module.LINKS, lambda body, seed: module.MyoLeg(myoleg, body, seed),
-                     lambda body: module.check_body_state(myoleg, body))
+                     lambda body: module.check_body_state(myoleg, body),
+                     ("torso lean (hip flexion)", r"ankle offset $\theta^{offset}_{a-p}$"))

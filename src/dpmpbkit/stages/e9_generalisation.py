@@ -23,11 +23,10 @@ import numpy as np
 
 from .. import controllers
 from ..analysis.metrics import clearly_below, push_metrics
-from ..config import (CollectParams, ControlParams, GeneralisationParams, OnlineParams, PushParams, RobotParams,
-                      ShoeParams)
+from ..config import CollectParams, ControlParams, GeneralisationParams, OnlineParams, PushParams
 from ..io import write_json
 from ..loops import push_test
-from ..robot import TENSION, BodyState, PlantKind, humanoid_kind, nearest_state_index
+from ..robot import TENSION, BodyState, PlantKind, nearest_state_index
 from ..seeding import stream_seed
 
 _CONTEXT: dict = {}  # what every body state's job needs (set before the worker processes fork)
@@ -41,6 +40,7 @@ class GeneralisationResult:
     grid: tuple[tuple[float, ...], tuple[float, ...]]  # (spine values, offset values)
     pulse_reference_m: dict[str, list[float]]  # training run (an ensemble's first) -> the gate's reference
     design_runs: dict[str, list[str]]  # design -> the training runs of its models (several: an ensemble)
+    axis_labels: tuple[str, str]  # the robot's names of the grid's axes (spine pitch / torso lean, offset)
 
 
 def standing_z_error(models, pbs, plant: PlantKind, body: BodyState, steps: int, seed: int) -> dict:
@@ -69,8 +69,6 @@ class _StudyParams:
     """The sections of params.yaml a design is built from (``controllers.load`` reads these)."""
 
     seed: int
-    robot: RobotParams
-    shoes: dict
     collect: CollectParams
     online: OnlineParams
     control: ControlParams
@@ -93,13 +91,12 @@ def _state_job(job: tuple[int, float, float]) -> dict:
     torch.set_num_threads(1)
     index, spine, offset = job
     c = _CONTEXT
-    robot, shoes, collect, online_params, control, push, g = (c[k] for k in ("robot", "shoes", "collect", "online",
-                                                                              "control", "push", "g"))
+    plant, collect, push, g = (c[k] for k in ("plant", "collect", "push", "g"))
     body = BodyState(spine, offset, 0.0, collect.shoe)
     trial_seed = stream_seed(c["seed"], "generalisation_push", index)
 
     def pushed(factory):
-        return push_metrics(push_test(humanoid_kind(robot, shoes), push, body, factory, push.force_n, g.trials, push.steps,
+        return push_metrics(push_test(plant, push, body, factory, push.force_n, g.trials, push.steps,
                                       trial_seed), TENSION)
 
     baselines = c["baselines"]
@@ -128,7 +125,7 @@ def _state_job(job: tuple[int, float, float]) -> dict:
                 m["gate_pulse_correlation"] = float(np.mean([c for x in gates for c in x.pulse_correlations]))
             row["runs"][f"{name}_{kind}"] = m
             if (runs, kind) not in standing:
-                standing[runs, kind] = standing_z_error(models, pbs, humanoid_kind(robot, shoes), body, g.standing_steps, trial_seed)
+                standing[runs, kind] = standing_z_error(models, pbs, plant, body, g.standing_steps, trial_seed)
             row["standing_z_error"][f"{name}_{kind}"] = standing[runs, kind]
     none = row["runs"]["none"]
     for m in row["runs"].values():
@@ -153,6 +150,9 @@ def summarise(states: list[dict]) -> dict:
             "states_better_than_pd": int(sum(clearly_below(s["runs"][name], s["runs"]["pd_tuned"]) for s in states)),
             "states": len(states),
         }
+        gap = [s["runs"][name]["ratio_to_none"] - s["runs"]["pd_tuned"]["ratio_to_none"] for s in states]
+        summary[name]["mean_ratio_minus_pd"] = float(np.mean(gap))  # < 0: better than the tuned PD on average
+        summary[name]["mean_ratio_minus_pd_se"] = float(np.std(gap, ddof=1) / np.sqrt(len(gap))) if len(gap) > 1 else None
         if "gate_held_steps" in states[0]["runs"][name]:  # gated: where the model itself acted in every trial
             acted = [s["runs"][name]["ratio_to_none"] for s in states if s["runs"][name]["gate_held_steps"] == 0]
             summary[name]["states_model_acted"] = len(acted)
@@ -169,22 +169,23 @@ def summarise(states: list[dict]) -> dict:
     return summary
 
 
-def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams, online: OnlineParams,
+def run(seed: int, plant: PlantKind, collect: CollectParams, online: OnlineParams,
         control: ControlParams, push: PushParams, generalisation: GeneralisationParams, model_dir: str | Path,
         control_setup_path: str | Path, progress: bool = True) -> GeneralisationResult:
-    """E9 over the grid of ``generalisation``, with the tuned PD of E5 (metrics/control_setup.json)."""
+    """E9 on ``plant`` over the grid of ``generalisation``, with the tuned PD of E5 (metrics/control_setup.json)."""
     import multiprocessing
 
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     g = generalisation
-    params = _StudyParams(seed, robot, shoes, collect, online, control, push, generalisation)
+    params = _StudyParams(seed, collect, online, control, push, generalisation)
     models: dict = {}  # every model loaded once, the gate's references computed once per model set
     references: dict = {}
-    designs = {name: controllers.load(name, params, model_dir, control_setup_path, models, references)
+    designs = {name: controllers.load(name, params, model_dir, control_setup_path, models, references, plant)
                for name in g.designs}
-    baselines = {name: controllers.load(name, params, model_dir, control_setup_path) for name in controllers.BASELINES}
-    _CONTEXT.update(seed=seed, robot=robot, shoes=shoes, collect=collect, online=online, control=control, push=push,
+    baselines = {name: controllers.load(name, params, model_dir, control_setup_path, plant=plant)
+                 for name in controllers.BASELINES}
+    _CONTEXT.update(seed=seed, plant=plant, collect=collect, online=online, control=control, push=push,
                     g=g, designs=designs, baselines=baselines)
     jobs = [(i, sp, off) for i, (sp, off) in enumerate((sp, off) for sp in g.spine_pitch_deg
                                                        for off in g.ankle_offset_deg)]
@@ -205,7 +206,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     return GeneralisationResult(states, summarise(states), trained_states,
                                 (tuple(g.spine_pitch_deg), tuple(g.ankle_offset_deg)),
                                 {runs[0]: ref.tolist() for runs, ref in references.items()},
-                                {name: list(d.runs) for name, d in g.designs.items()})
+                                {name: list(d.runs) for name, d in g.designs.items()}, plant.axis_labels)
 
 
 def row_labels(result: GeneralisationResult) -> dict[str, str]:

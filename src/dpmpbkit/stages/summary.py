@@ -1,5 +1,5 @@
 """The study at a glance (metrics/summary.json): a dozen headline numbers read from the
-metric files of E1-E10, and the claims of this run's seed (the table over seeds is
+metric files of E1-E11, and the claims of this run's seed (the table over seeds is
 ``python -m dpmpbkit claims``)."""
 
 from __future__ import annotations
@@ -37,6 +37,11 @@ def run(metrics_dir: str | Path, methods, wrong_pb_states_deg, designs) -> Summa
                                             for run in ("none", "pd_tuned", "dpmpb")}
                                      for rate, ez in e10["E_z_integral_ms"].items()}},
     }
+    if "myoleg_control" in m:  # E11: E1-E9 on MyoLeg
+        summary["E11"] = {"E5_E_z_m": {k: m["myoleg_control"][k]["E_z"] for k in E5_CONTROLLERS}}
+    if "myoleg_generalisation" in m:
+        e11 = m["myoleg_generalisation"]["summary"]
+        summary["E11"]["E9_E_z_over_none"] = {k: e11[k]["mean_ratio"] for k in ("pd_tuned", "ours_online") if k in e11}
     claims = evaluate_claims([m], wrong_pb_states_deg)
     measured = [c for c in claims if c.seeds]
     summary["claims"] = {"held": sum(c.held == c.seeds for c in measured), "measured": len(measured)}
