@@ -41,7 +41,8 @@ SMALL = {
                      "train_epochs": 2, "drawn_states": {"n_states": 3},
                      "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 0.5], "trials": 1,
                                         "standing_steps": 4, "online_repeats": 2, "workers": 2,
-                                        "online_pb_prior": {"ours": 1e-4}, "control_epochs": {"ours": 2}}},
+                                        # MyoLeg's two-epoch p_k lie closer still: a weaker prior yet
+                                        "online_pb_prior": {"ours": 1e-6}, "control_epochs": {"ours": 2}}},
 }
 
 
@@ -165,7 +166,7 @@ def test_every_executed_notebook_shows_its_figures(pipeline):
     executed = sorted((pipeline / "outputs/notebooks").glob("*.ipynb"))
     lock = yaml.safe_load((pipeline / "dvc.lock").read_text())["stages"]
     listed = {o["path"] for stage in lock.values() for o in stage.get("outs", []) if o["path"].endswith(".ipynb")}
-    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 26  # 8 trainings
+    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 38  # 8 trainings; E11: 12 on MyoLeg
     # the summary is tables only; the report is Markdown that links the figure files
     for nb in (n for n in executed if n.name not in ("08_summary.ipynb", "12_report.ipynb")):
         doc = json.loads(nb.read_text())
@@ -209,7 +210,8 @@ def test_a_forced_rerun_leaves_every_byte_as_it_was(pipeline):
 
 def test_the_summary_holds_the_headline_numbers(pipeline):
     summary = json.loads((pipeline / "metrics/summary.json").read_text())
-    assert set(summary) == {"E1", "E2", "E5", "E9", "E10", "claims"}
+    assert set(summary) == {"E1", "E2", "E5", "E9", "E10", "E11", "claims"}
+    assert set(summary["E11"]) == {"E5_E_z_m", "E9_E_z_over_none"}
     assert set(summary["E1"]["collection_falls"]) == set(PARAMS.collect.methods)
     assert set(summary["E10"]["E_z_integral_m_s"]) == {rate_name(p) for p in PARAMS.control_rate.periods_s}
     assert summary["claims"]["measured"] >= 10 and 0 <= summary["claims"]["held"] <= summary["claims"]["measured"]
