@@ -69,14 +69,14 @@ def _cmd_check_params(args) -> int:
 
 
 def _cmd_collect(args) -> int:
-    from .robot import humanoid_kind
     from .stages import e1_collect
+    from .study import study_of
 
     p = load_params(args.params)
     _writable(args.out, "--out")
-    result = e1_collect.run(args.method, args.experiment, p.seed, humanoid_kind(p.robot, p.shoes), p.collect, p.shoe_experiment,
-                            p.drawn_states,
-                            progress=not args.quiet)
+    study = study_of(args.robot, p)
+    result = e1_collect.run(args.method, args.experiment, p.seed, study.plant, study.collect, p.shoe_experiment,
+                            study.drawn_states, progress=not args.quiet)
     e1_collect.save(result, args.out)
     print(json.dumps(result.metrics))
     return 0

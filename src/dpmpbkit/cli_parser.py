@@ -90,6 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--experiment", choices=["sim", "shoes", "drawn"], default="sim",
                    help="sim: the 9 states of E1; shoes: the 12 shoe x posture states of E8; drawn: ours "
                         "(drawn_states of params.yaml)")
+    p.add_argument("--robot", choices=["humanoid", "myoleg"], default="humanoid",
+                   help="ours, or MyoLeg (E11: myoleg_study's collect and drawn_states)")
     params_option(p)
     p.add_argument("--out", required=True, help="output data file (.npz)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

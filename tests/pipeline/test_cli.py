@@ -108,3 +108,22 @@ def test_a_cold_numba_cache_is_announced_in_one_line(tmp_path, monkeypatch):
     for name in ("kernels", "loss"):
         (tmp_path / "__pycache__" / f"{name}._f-1.py311.nbi").write_text("")
     assert compile_notice() is None
+
+
+def test_collect_on_myoleg_and_what_myoleg_cannot_be(params_dict, tmp_path):
+    """E11 from the command line: `collect --robot myoleg` uses myoleg_study's collection; the
+    shoe states of E8 are not MyoLeg's: one line, status 2, nothing written."""
+    from dpmpbkit.data import Dataset
+
+    data = dict(params_dict)
+    data["myoleg_study"] = dict(data["myoleg_study"], collect=dict(
+        data["myoleg_study"]["collect"], steps_per_state=4, spine_pitch_deg=[0.0], ankle_offset_deg=[1.0]))
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(data))
+    code, _, err = run("collect", "gradual", "--robot", "myoleg", "--out", "m.npz", "--quiet", cwd=tmp_path)
+    assert code == 0, err
+    ds = Dataset.load(tmp_path / "m.npz")
+    assert ds.robot == "myoleg" and [b.name for b in ds.body_states] == ["spine+0_offset+1_Barefoot"]
+    code, _, err = run("collect", "proposed", "--robot", "myoleg", "--experiment", "shoes", "--out", "s.npz",
+                       "--quiet", cwd=tmp_path)
+    assert code == 2 and err.count("\n") == 1 and "MyoLeg stands on its one floor" in err
+    assert not (tmp_path / "s.npz").exists()
