@@ -167,6 +167,7 @@ stages:
       - src/dpmpbkit/robot
       - src/dpmpbkit/stages/__init__.py
       - src/dpmpbkit/stages/e1_summary.py
+      - src/dpmpbkit/study.py
       - data/collect/random.npz
       - data/collect/gradual.npz
       - data/collect/proposed.npz
@@ -234,6 +235,7 @@ stages:
       - src/dpmpbkit/robot
       - src/dpmpbkit/stages/__init__.py
       - src/dpmpbkit/stages/e3_pb_map.py
+      - src/dpmpbkit/study.py
       - data/models/random.pt
       - data/models/gradual.pt
       - data/models/proposed.pt
@@ -274,6 +276,7 @@ stages:
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
       - src/dpmpbkit/stages/e4_online.py
+      - src/dpmpbkit/study.py
       - data/models/random.pt
       - data/models/gradual.pt
       - data/models/proposed.pt
@@ -551,6 +554,9 @@ stages:
       - metrics/shoes.json
       - metrics/generalisation.json
       - metrics/control_rate.json
+      - metrics/myoleg_collect.json
+      - metrics/myoleg_pb.json
+      - metrics/myoleg_online.json
       - metrics/myoleg_control.json
       - metrics/myoleg_generalisation.json
     params:
@@ -568,6 +574,18 @@ stages:
     deps:
       - notebooks/12_report.ipynb
       - tools/run_notebook.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/claims.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/report.py
+      - src/dpmpbkit/config
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/names.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/report.py
       - docs/report.template.md
       - params.yaml                   # the template may cite any constant
       - src/dpmpbkit/__init__.py
@@ -591,6 +609,10 @@ stages:
       - metrics/shoes.json
       - metrics/generalisation.json
       - metrics/control_rate.json
+      - metrics/myoleg_collect.json
+      - metrics/myoleg_pb.json
+      - metrics/myoleg_online.json
+      - metrics/myoleg_body_changes.json
       - metrics/myoleg_control.json
       - metrics/myoleg_generalisation.json
       - metrics/claims.md
@@ -624,6 +646,7 @@ stages:
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
       - src/dpmpbkit/stages/render_clips.py
+      - src/dpmpbkit/study.py
       - data/models/proposed.pt
     params:
       - seed
@@ -711,6 +734,200 @@ stages:
         - outputs/notebooks/myoleg_02_train_${key}.ipynb
         - metrics/curves/myoleg_train_${key}.csv:
             cache: false
+
+  myoleg_collect_summary:             # E1 on MyoLeg: the three collection methods side by side
+    cmd: >-
+      ${nb} notebooks/01_collect_summary.ipynb outputs/notebooks/myoleg_01_collect_summary.ipynb -p robot myoleg
+      -p data_dir data/myoleg/collect -p figure_path figures/myoleg_collect.png -p metrics_path metrics/myoleg_collect.json
+    deps:
+      - notebooks/01_collect_summary.ipynb
+      - tools/run_notebook.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
+      - src/dpmpbkit/config
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e1_summary.py
+      - src/dpmpbkit/study.py
+      - data/myoleg/collect/random.npz
+      - data/myoleg/collect/gradual.npz
+      - data/myoleg/collect/proposed.npz
+    params:
+      - myoleg
+      - myoleg_study.collect
+    outs:
+      - outputs/notebooks/myoleg_01_collect_summary.ipynb
+      - figures/myoleg_collect.png:
+          cache: false
+    metrics:
+      - metrics/myoleg_collect.json:
+          cache: false
+
+  myoleg_pb_map:                      # E2/E3 on MyoLeg: held-out errors and the PB map
+    cmd: >-
+      ${nb} notebooks/03_pb_map.ipynb outputs/notebooks/myoleg_03_pb_map.ipynb -p robot myoleg
+      -p model_dir data/myoleg/models -p figure_path figures/myoleg_pb_map.png -p pb_metrics_path metrics/myoleg_pb.json
+      -p train_metrics_path metrics/myoleg_train.json
+    deps:
+      - notebooks/03_pb_map.ipynb
+      - tools/run_notebook.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
+      - src/dpmpbkit/config
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/model
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e3_pb_map.py
+      - src/dpmpbkit/study.py
+      - data/myoleg/models/random.pt
+      - data/myoleg/models/gradual.pt
+      - data/myoleg/models/proposed.pt
+    params:
+      - seed
+      - myoleg
+      - myoleg_study.collect.methods
+      - myoleg_study.train_runs
+      - train.rollout_steps_eval
+    outs:
+      - outputs/notebooks/myoleg_03_pb_map.ipynb
+      - figures/myoleg_pb_map.png:
+          cache: false
+    metrics:
+      - metrics/myoleg_train.json:
+          cache: false
+      - metrics/myoleg_pb.json:
+          cache: false
+
+  myoleg_online:                      # E4 on MyoLeg: online p at untrained states
+    cmd: >-
+      ${nb} notebooks/04_online.ipynb outputs/notebooks/myoleg_04_online.ipynb -p robot myoleg
+      -p model_dir data/myoleg/models -p figure_path figures/myoleg_pb.png -p metrics_path metrics/myoleg_online.json
+      -p trajectories_path data/myoleg/online/pb_trajectories.npz
+    deps:
+      - notebooks/04_online.ipynb
+      - tools/run_notebook.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/model
+      - src/dpmpbkit/names.py
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e4_online.py
+      - src/dpmpbkit/study.py
+      - data/myoleg/models/random.pt
+      - data/myoleg/models/gradual.pt
+      - data/myoleg/models/proposed.pt
+    params:
+      - seed
+      - myoleg
+      - myoleg_study.collect
+      - myoleg_study.online_test_states_deg
+      - online
+    outs:
+      - outputs/notebooks/myoleg_04_online.ipynb
+      - data/myoleg/online/pb_trajectories.npz
+      - figures/myoleg_pb.png:
+          cache: false
+    metrics:
+      - metrics/myoleg_online.json:
+          cache: false
+
+  myoleg_body_changes:                # E11: what each body change does to the push response; the step response
+    cmd: ${nb} notebooks/13_body_changes.ipynb outputs/notebooks/13_body_changes.ipynb
+    deps:
+      - notebooks/13_body_changes.ipynb
+      - tools/run_notebook.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/plotting_myoleg.py
+      - src/dpmpbkit/analysis/tables.py
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/e11_body_changes.py
+    params:
+      - seed
+      - myoleg
+      - myoleg_study.collect
+      - myoleg_study.push
+      - myoleg_study.body_changes
+    outs:
+      - outputs/notebooks/13_body_changes.ipynb
+      - figures/myoleg_body_changes.png:
+          cache: false
+    metrics:
+      - metrics/myoleg_body_changes.json:
+          cache: false
+
+  myoleg_render:                      # E11: clips of E5's first trial on MyoLeg, None and DPMPB
+    cmd: >-
+      ${nb} notebooks/09_render.ipynb outputs/notebooks/myoleg_09_render.ipynb -p robot myoleg
+      -p model_path data/myoleg/models/proposed.pt -p none_path figures/myoleg_push_none.gif
+      -p dpmpb_path figures/myoleg_push_dpmpb.gif
+    deps:
+      - notebooks/09_render.ipynb
+      - tools/run_notebook.py
+      - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/analysis/__init__.py
+      - src/dpmpbkit/analysis/clips.py
+      - src/dpmpbkit/analysis/metrics.py
+      - src/dpmpbkit/analysis/pb_space.py
+      - src/dpmpbkit/analysis/plotting.py
+      - src/dpmpbkit/analysis/tables.py
+      - src/dpmpbkit/config
+      - src/dpmpbkit/control
+      - src/dpmpbkit/data.py
+      - src/dpmpbkit/io.py
+      - src/dpmpbkit/loops
+      - src/dpmpbkit/model
+      - src/dpmpbkit/robot
+      - src/dpmpbkit/seeding.py
+      - src/dpmpbkit/stages/__init__.py
+      - src/dpmpbkit/stages/render_clips.py
+      - src/dpmpbkit/study.py
+      - data/myoleg/models/proposed.pt
+    params:
+      - seed
+      - myoleg
+      - myoleg_study.collect.shoe
+      - myoleg_study.push
+      - control
+      - render
+    outs:
+      - outputs/notebooks/myoleg_09_render.ipynb
+      - figures/myoleg_push_none.gif:
+          cache: false
+      - figures/myoleg_push_dpmpb.gif:
+          cache: false
 
   myoleg_push:
     cmd: >-

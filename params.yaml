@@ -217,7 +217,7 @@ myoleg:                               # E11: MyoSuite's MyoLeg (myo-sim), standi
   length_gain_per_m: 400.0            # k_p (kp 50 fell, 100-800 stood; 400: ankle stiffness 5-8 kN m/rad)
   velocity_gain_s_per_m: 5.0          # k_d (10 fell while settling)
   baseline_activation: 0.02           # a0
-  excitation_noise: 0.01              # sway: the centre of pressure's std 2-3 mm standing, a person's few mm
+  excitation_noise: 0.01              # sway: the CoP's std over 60 s standing at most 4.6 mm on the grid (bench sim), a person's few mm
   floor: Barefoot                     # a body state's shoe on MyoLeg: its one foot-floor contact
   floor_solref: [0.05, 1.0]           # a sole softer than MuJoCo's default 0.02 (the heel pad): with 0.02 a
                                       #   30 N push leaves the foot rocking heel to toe for seconds
@@ -289,3 +289,12 @@ myoleg_study:                         # E11: the study on MyoLeg; theta constant
     designs:
       ours: {run: ours, members: [ours_member1, ours_member2], gate: true, fallback: none}
     workers: 2
+  online_test_states_deg: [[-5.0, 0.1], [5.0, -0.1]]  # E4 on MyoLeg: the paper's (-5, 0.5), (5, -0.5) with the
+                                      #   offset scaled as the grid's (+-5 -> +-1 deg)
+  body_changes:                       # E11: each body change's effect on the push response (None), measured
+    loads: [[5.0, 0.0], [5.0, 0.15], [10.0, 0.15]]  # torso load: kg, m ahead of the torso (a backpack worn in front)
+    plantarflexor_scales: [0.5, 0.25] # MyoSuite's sarcopenia halves every muscle's force; x0.25 as the issue asks
+    trials: 5
+    step_rad: 0.01                    # SPEC 11: +0.01 rad first moves the CoP 1.9 cm back
+    step_s: 3.0
+    sample_s: 0.01

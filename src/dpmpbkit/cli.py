@@ -24,19 +24,30 @@ FLAG_KEYS = {"force": "push.force_n", "duration": "push.duration_s", "link": "pu
              "control_epochs": "control.n_epoch"}
 
 
+ROBOT_WORDS = {"humanoid": "our humanoid", "myoleg": "MyoLeg"}  # --robot in messages
+
+
 class Terminated(BaseException):
     """SIGTERM arrived."""
+
+
+def flag_keys(robot: str = "humanoid") -> dict[str, str]:
+    """FLAG_KEYS for ``robot``: on MyoLeg the push and shoe flags set myoleg_study's keys."""
+    if robot == "humanoid":
+        return FLAG_KEYS
+    return {flag: f"myoleg_study.{key}" if key.startswith(("push.", "collect.")) else key for flag, key in FLAG_KEYS.items()}
 
 
 def _params(args):
     """params.yaml with the flags of FLAG_KEYS that were given; a value breaking the key's rule
     is named by its flag: ``--force -5.0: must be >= 0 (the rule of push.force_n)``."""
-    given = {key: getattr(args, flag) for flag, key in FLAG_KEYS.items() if getattr(args, flag, None) is not None}
+    keys = flag_keys(getattr(args, "robot", "humanoid"))
+    given = {key: getattr(args, flag) for flag, key in keys.items() if getattr(args, flag, None) is not None}
     try:
         return load_params(args.params, given)
     except ConfigError as exc:
         text = getattr(exc, "key_error", str(exc))
-        for flag, key in FLAG_KEYS.items():
+        for flag, key in keys.items():
             if key in given and (text.startswith(key + ":") or text.startswith(key + "[")):
                 rule = text.split(":", 1)[1].strip()
                 raise ConfigError(f"--{flag.replace('_', '-')} {given[key]}: {rule} (the rule of {key})") from None
@@ -84,15 +95,18 @@ def _cmd_collect(args) -> int:
 
 def _cmd_train(args) -> int:
     from .stages import e2_train
+    from .study import study_of
 
     p = load_params(args.params)
     _existing(args.data, "data file")
     _writable(args.out, "--out")
     _writable(args.curve, "--curve")
-    if args.run not in p.train_runs:
-        raise ValueError(f"unknown training run {args.run!r}; params.yaml's train_runs has {sorted(p.train_runs)}")
+    study = study_of(args.robot, p)
+    if args.run not in study.train_runs:
+        where = "train_runs" if args.robot == "humanoid" else "myoleg_study.train_runs"
+        raise ValueError(f"unknown training run {args.run!r}; params.yaml's {where} has {sorted(study.train_runs)}")
     curve = args.curve or str(args.out) + ".curve.csv"
-    result = e2_train.run(args.run, p.train_runs, p.seed, p.model, p.train, args.data, progress=not args.quiet)
+    result = e2_train.run(args.run, p.train_runs, p.seed, p.model, study.train, args.data, progress=not args.quiet)
     e2_train.save(result, args.out, curve)
     print(json.dumps({**result.trained.evaluation, "train_seconds": result.train_seconds,
                       "pb": result.trained.pb.tolist()}, indent=1))
@@ -102,39 +116,41 @@ def _cmd_train(args) -> int:
 def _cmd_push(args) -> int:
     from .analysis.metrics import push_metrics
     from .loops import push_test
-    from .robot import TENSION, humanoid_kind
+    from .robot import TENSION
 
-    p, body, factory, info = _push_setup(args)
-    push = p.push
-    record = push_test(humanoid_kind(p.robot, p.shoes), push, body, factory, push.force_n, push.trials, push.steps, p.seed,
+    p, study, body, factory, info = _push_setup(args)
+    push = study.push
+    record = push_test(study.plant, push, body, factory, push.force_n, push.trials, push.steps, p.seed,
                        duration_s=push.duration_s, link=push.link, progress=not args.quiet)
     if args.out:
         record.save(args.out)
-    print(json.dumps({**push_metrics(record, TENSION), **info, "body_state": body.name, "force_n": push.force_n,
-                      "duration_s": push.duration_s, "link": push.link, "trials": push.trials, "steps": push.steps,
-                      "seed": p.seed}, indent=1))
+    print(json.dumps({**push_metrics(record, TENSION), **info, "robot": study.plant.name, "body_state": body.name,
+                      "force_n": push.force_n, "duration_s": push.duration_s, "link": push.link,
+                      "trials": push.trials, "steps": push.steps, "seed": p.seed}, indent=1))
     return 0
 
 
 def _push_setup(args):
-    """The params, body state, push and controller of a push/render command line, checked."""
-    from .robot import BodyState, check_body_state, check_link
+    """The params, study (robot), body state, push and controller of a push/render command line, checked."""
+    from .robot import BodyState
+    from .study import study_of
 
     if args.shoe is not None:
-        shoes = load_params(args.params).shoes
+        p0 = load_params(args.params)
+        shoes = p0.shoes if args.robot == "humanoid" else {p0.myoleg.floor: None}
         if args.shoe not in shoes:
-            raise ConfigError(f"--shoe {args.shoe}: unknown shoe (params.yaml's shoes are {', '.join(shoes)})")
+            raise ConfigError(f"--shoe {args.shoe}: unknown shoe ({ROBOT_WORDS[args.robot]} stands on {', '.join(shoes)})")
     p = _params(args)
-    try:
-        check_link(p.push.link)
-    except ValueError as exc:
-        raise ValueError(f"--{exc}") from None
-    check_body_state(args.spine, args.offset, args.elbow)
+    study = study_of(args.robot, p)
+    if study.push.link not in study.plant.links:
+        raise ValueError(f"--link {study.push.link}: no such link on {ROBOT_WORDS[args.robot]}; its links are "
+                         f"{', '.join(study.plant.links)}")
+    body = BodyState(args.spine, args.offset, args.elbow, study.collect.shoe)
+    study.plant.check_body_state(body)
     if args.controller == "dpmpb":
         for path in args.model or []:
             _existing(path, "model file")
     _writable(args.out, "--out")
-    body = BodyState(args.spine, args.offset, args.elbow, p.collect.shoe)
     if args.design is not None:
         given = [flag for flag, on in (("--controller", args.controller != "none"), ("--model", args.model),
                                        ("--pb-state", args.pb_state), ("--pb-online", args.pb_online),
@@ -142,11 +158,12 @@ def _push_setup(args):
                                        ("--kd", args.kd is not None)) if on]
         if given:
             raise ValueError(f"--design {args.design} is a whole controller: leave out {', '.join(given)}")
-        factory, info = design_factory(p, args.design, body, args.model_dir, args.control_setup, seed=p.seed)
-        return p, body, factory, info
+        factory, info = design_factory(p, args.design, body, args.model_dir, args.control_setup, seed=p.seed,
+                                       study=study)
+        return p, study, body, factory, info
     factory, info = controller_factory(p, args.controller, body, args.kp, args.kd, args.model, args.pb_state,
-                                       args.pb_online, p.control, seed=p.seed, pb_prior=args.pb_prior)
-    return p, body, factory, info
+                                       args.pb_online, p.control, seed=p.seed, pb_prior=args.pb_prior, study=study)
+    return p, study, body, factory, info
 
 
 def _cmd_render(args) -> int:
@@ -154,35 +171,42 @@ def _cmd_render(args) -> int:
     from .analysis.metrics import push_metrics
     from .io import write_bytes
     from .loops.render import film_push
-    from .robot import TENSION, humanoid_kind
+    from .robot import TENSION
 
     suffix = check_video_path(args.out or "")
-    p, body, factory, info = _push_setup(args)
-    clip = film_push(humanoid_kind(p.robot, p.shoes), p.push, p.render, body, factory, p.push.force_n, p.push.steps, p.seed,
-                     link=p.push.link, duration_s=p.push.duration_s)
+    p, study, body, factory, info = _push_setup(args)
+    push = study.push
+    clip = film_push(study.plant, push, p.render, body, factory, push.force_n, push.steps, p.seed,
+                     link=push.link, duration_s=push.duration_s)
     label = {"none": "None (theta_ref held at 0)", "pd": f"PD (K_P {args.kp:g}, K_D {args.kd:g})" if args.kp is not None
-             else "PD", "dpmpb": "DPMPB"}[args.controller] + f", {body.label}, {p.push.force_n:g} N"
-    write_bytes(args.out, clip_bytes(compose_clip(clip, label, p.robot.control_period_s), p.render.fps,
+             else "PD", "dpmpb": "DPMPB"}[args.controller] + f", {body.label}, {push.force_n:g} N"
+    if args.design is not None:
+        label = f"{args.design}, {body.label}, {push.force_n:g} N"
+    write_bytes(args.out, clip_bytes(compose_clip(clip, label, study.plant.control_period_s), p.render.fps,
                                      p.render.gif_colors, suffix))
-    print(json.dumps({**push_metrics(clip.record, TENSION), **info, "body_state": body.name, "frames": len(clip.frames),
-                      "out": args.out}, indent=1))
+    print(json.dumps({**push_metrics(clip.record, TENSION), **info, "robot": study.plant.name, "body_state": body.name,
+                      "frames": len(clip.frames), "out": args.out}, indent=1))
     return 0
 
 
 def _cmd_export_mjcf(args) -> int:
     from .io import write_text
-    from .robot import BodyState, check_body_state
-    from .robot.export import body_state_mjcf
+    from .robot import BodyState
+    from .robot.export import body_state_mjcf, myoleg_mjcf
+    from .study import study_of
 
     p = load_params(args.params)
-    shoe = args.shoe or p.collect.shoe
-    if shoe not in p.shoes:
-        raise ConfigError(f"--shoe {shoe}: unknown shoe (params.yaml's shoes are {', '.join(p.shoes)})")
-    check_body_state(args.spine, args.offset, args.elbow)
-    _writable(args.out, "--out", overwrite=args.force)
+    study = study_of(args.robot, p)
+    shoe = args.shoe or study.collect.shoe
+    shoes = p.shoes if args.robot == "humanoid" else {p.myoleg.floor: None}
+    if shoe not in shoes:
+        raise ConfigError(f"--shoe {shoe}: unknown shoe ({ROBOT_WORDS[args.robot]} stands on {', '.join(shoes)})")
     body = BodyState(args.spine, args.offset, args.elbow, shoe)
-    write_text(args.out, body_state_mjcf(p.robot, p.shoes, body))
-    print(f"{args.out}: the robot in {body.label} (keyframe 'standing'); watch it with "
+    study.plant.check_body_state(body)
+    _writable(args.out, "--out", overwrite=args.force)
+    xml = body_state_mjcf(p.robot, p.shoes, body) if args.robot == "humanoid" else myoleg_mjcf(p.myoleg, body)
+    write_text(args.out, xml)
+    print(f"{args.out}: {ROBOT_WORDS[args.robot]} in {body.label} (keyframe 'standing'); watch it with "
           f"python -m mujoco.viewer --mjcf {args.out}")
     return 0
 

@@ -25,7 +25,8 @@ def compile_notice() -> str | None:
 
 
 def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb_state_deg=None,
-                       pb_online: bool = False, control=None, seed: int = 0, pb_prior: float | None = None):
+                       pb_online: bool = False, control=None, seed: int = 0, pb_prior: float | None = None,
+                       study=None):
     """A controller factory by name, as the command line builds it: ``none``, ``pd`` or ``dpmpb``.
 
     ``dpmpb`` needs ``model_path`` (a model file, or a list of them: their ensemble) and
@@ -33,19 +34,24 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     shoe; an error if the model did not train that body state) or ``pb_online`` (p
     adapted online from 0 in ``body`` first, as in E4; each member's own, on the same samples;
     with ``pb_prior`` > 0, under a Gaussian prior of that weight on the trained p).
+    ``study`` (:func:`dpmpbkit.study.study_of`): the robot and its sections; default our humanoid.
     Returns (factory, info) where info says what was used.
     """
     from .control import HoldController, PDController, balance_controller_factory
     from .loops import adapt_online
     from .model import TrainedModel, trained_online_adapter
-    from .robot import ROBOT_NAME, BodyState, humanoid_kind
+    from .robot import BodyState
+    from .study import study_of
+
+    study = study_of("humanoid", p) if study is None else study
+    plant = study.plant
 
     if kind == "none":
         return HoldController, {"controller": "none"}
     if kind == "pd":
         if kp is None or kd is None:
             raise ValueError("a pd controller needs both --kp and --kd")
-        period = p.robot.control_period_s
+        period = plant.control_period_s
         return (lambda: PDController(kp, kd, period)), {"controller": "pd", "kp": kp, "kd": kd}
     if kind != "dpmpb":
         raise ValueError(f"unknown controller {kind!r}; choose none, pd or dpmpb")
@@ -58,7 +64,7 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     if pb_prior is not None and pb_prior < 0:
         raise ValueError(f"--pb-prior {pb_prior}: must be >= 0 (0: the paper's online p)")
     paths = [model_path] if isinstance(model_path, (str, Path)) else list(model_path)
-    trained = [TrainedModel.load(path, ROBOT_NAME, p.robot.control_period_s) for path in paths]
+    trained = [TrainedModel.load(path, plant.name, plant.control_period_s) for path in paths]
     if not pb_online:
         pb_body = BodyState(float(pb_state_deg[0]), float(pb_state_deg[1]), body.elbow_pitch_deg, body.shoe)
         pbs, source = [t.pb_of(pb_body) for t in trained], f"trained p of {pb_body.label}"
@@ -70,7 +76,7 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
         print(notice, file=sys.stderr, flush=True)
     if pb_online:
         adapter = trained_online_adapter(trained, p.online, pb_prior or 0.0)
-        path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, humanoid_kind(p.robot, p.shoes), p.collect)
+        path, _, falls = adapt_online(adapter, body, seed, p.online.control_steps, plant, study.collect)
         pbs, source = path[-1].reshape(len(trained), -1), f"online in {body.name} ({falls} falls while adapting)"
     factory = balance_controller_factory(models, pbs, control)
     one = len(trained) == 1
@@ -81,14 +87,20 @@ def controller_factory(p, kind: str, body, kp=None, kd=None, model_path=None, pb
     return factory, info
 
 
-def design_factory(p, name: str, body, model_dir: str | Path, control_setup_path: str | Path, seed: int):
-    """The study's design ``name`` (:func:`dpmpbkit.controllers.load`) in ``body``: a learned
-    design adapts p online there first, as E9 does. Returns (factory, info)."""
+def design_factory(p, name: str, body, model_dir: str | Path, control_setup_path: str | Path, seed: int, study=None):
+    """The study's design ``name`` (:func:`dpmpbkit.controllers.load`) in ``body`` on ``study``'s
+    robot (default our humanoid): a learned design adapts p online there first, as E9 does.
+    Returns (factory, info)."""
+    from types import SimpleNamespace
+
     from . import controllers
 
+    if study is not None and study.plant.name != "humanoid":  # the sections E9 builds a design from, this robot's
+        p = SimpleNamespace(seed=p.seed, collect=study.collect, online=p.online, control=p.control, push=study.push,
+                            generalisation=study.generalisation)
     if name not in controllers.names(p):
         raise ValueError(f"--design {name}: unknown design; choose one of {', '.join(controllers.names(p))}")
-    design = controllers.load(name, p, model_dir, control_setup_path)
+    design = controllers.load(name, p, model_dir, control_setup_path, plant=None if study is None else study.plant)
     if design.learned:
         notice = compile_notice()
         if notice:

@@ -80,6 +80,10 @@ def build_parser() -> argparse.ArgumentParser:
     def params_option(p):
         p.add_argument("--params", default="params.yaml", help="the params file")
 
+    def robot_option(p, what: str):
+        p.add_argument("--robot", choices=["humanoid", "myoleg"], default="humanoid",
+                       help=f"ours, or MyoLeg (E11: {what})")
+
     p = command("check-params", "validate a params file and exit", "python -m dpmpbkit check-params --params my.yaml")
     params_option(p)
 
@@ -102,6 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("run", help=f"a training run of params.yaml's train_runs ({runs}); a run with learn_pb false "
                                "keeps every p at 0")
     params_option(p)
+    robot_option(p, "data collected on MyoLeg, a run of myoleg_study.train_runs, myoleg_study.train_epochs")
     p.add_argument("--data", required=True, help="collected data file (.npz)")
     p.add_argument("--out", required=True, help="model file to write (.pt)")
     p.add_argument("--curve", help="loss curve .csv (default: <out>.curve.csv)")
@@ -111,6 +116,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     def push_options(p, trials: bool, out_help: str):
         params_option(p)
+        robot_option(p, "myoleg_study's push and collect.shoe are the defaults of --force, --duration, --link, "
+                        "--trials, --steps and --shoe; --spine is the torso lean; models trained on MyoLeg, "
+                        "--model-dir data/myoleg/models, --control-setup metrics/myoleg_control_setup.json")
         p.add_argument("--spine", type=finite, default=0.0, help="spine pitch theta_s-p [deg]")
         p.add_argument("--offset", type=finite, default=0.0, help="ankle calibration offset theta^offset_a-p [deg]")
         p.add_argument("--elbow", type=finite, default=0.0, help="elbow pitch theta_e-p [deg]")
@@ -172,6 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
                 "keyframe 'standing'), for python -m mujoco.viewer --mjcf FILE",
                 "python -m dpmpbkit export-mjcf --spine 5 --offset -2 --shoe Soft-Pink --out robot.xml")
     params_option(p)
+    robot_option(p, "--spine is the torso lean; the meshes stay in the installed myo_sim package, the "
+                    "muscle-length controller is not in the file")
     p.add_argument("--spine", type=finite, default=0.0, help="spine pitch theta_s-p [deg]")
     p.add_argument("--offset", type=finite, default=0.0, help="ankle calibration offset theta^offset_a-p [deg]")
     p.add_argument("--elbow", type=finite, default=0.0, help="elbow pitch theta_e-p [deg]")

@@ -32,6 +32,7 @@ STREAMS = {
     "rate_push": 1300,  # E10: the push trials at each rate (rate index; the base rate uses push_trials)
     "rate_online": 1400,  # E10: the online adaptations at each rate (rate index, repeat)
     "generalisation_pulse": 910,  # E9: standing at each trained state for the gate's reference pulse response
+    "step_response": 1500,  # E11: the CoP response to a step of theta_ref (MyoLeg)
 }
 
 

@@ -6,7 +6,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from .config import CollectParams, DrawnStatesParams, GeneralisationParams, Params, PushParams, TrainParams
+from .config import (CollectParams, DrawnStatesParams, GeneralisationParams, OnlineParams, Params, PushParams, TrainParams,
+                     TrainRunParams)
 from .robot import PlantKind, humanoid_kind, myoleg_kind
 
 ROBOTS = ("humanoid", "myoleg")
@@ -23,15 +24,19 @@ class Study:
     train: TrainParams
     drawn_states: DrawnStatesParams
     generalisation: GeneralisationParams
+    online: OnlineParams  # E4: test_states_deg on this robot
+    train_runs: dict[str, TrainRunParams]  # the training runs on this robot
 
 
 def study_of(robot: str, params: Params) -> Study:
     """The study on ``robot`` ("humanoid": ours, E1-E10; "myoleg": E11)."""
     if robot == "humanoid":
         return Study(humanoid_kind(params.robot, params.shoes), params.collect, params.push, params.train,
-                     params.drawn_states, params.generalisation)
+                     params.drawn_states, params.generalisation, params.online, params.train_runs)
     if robot == "myoleg":
         s = params.myoleg_study
         return Study(myoleg_kind(params.myoleg), s.collect, s.push, dataclasses.replace(params.train, epochs=s.train_epochs),
-                     s.drawn_states, s.generalisation)
+                     s.drawn_states, s.generalisation,
+                     dataclasses.replace(params.online, test_states_deg=s.online_test_states_deg),
+                     {run: params.train_runs[run] for run in s.train_runs})
     raise ValueError(f"unknown robot {robot!r}; choose from {ROBOTS}")

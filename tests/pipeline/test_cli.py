@@ -110,6 +110,42 @@ def test_a_cold_numba_cache_is_announced_in_one_line(tmp_path, monkeypatch):
     assert compile_notice() is None
 
 
+def test_train_push_and_render_on_myoleg_from_the_command_line(params_dict, tmp_path):
+    """E11 from the command line: a model trained with `train --robot myoleg` on MyoLeg's data
+    drives MyoLeg in `push` and `render` (myoleg_study's push: its torso link, its force); our
+    humanoid refuses it by name; what MyoLeg cannot be is one line, status 2, nothing written."""
+    data = dict(params_dict)
+    s = data["myoleg_study"]
+    data["myoleg_study"] = dict(s, train_epochs=1, collect=dict(s["collect"], steps_per_state=14, spine_pitch_deg=[0.0],
+                                                                 ankle_offset_deg=[0.0, 1.0]),
+                                push=dict(s["push"], steps=2, standing_steps=2))
+    data["train"] = dict(data["train"], sequence_length=4, window_stride=2, holdout_block=4)
+    data["train_runs"] = {k: dict(v, open_loop_steps=2) if v["data"] == "drawn" else v for k, v in data["train_runs"].items()}
+    data["control"] = dict(data["control"], n_epoch=1, n_step=3)
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(data))
+    assert run("collect", "proposed", "--robot", "myoleg", "--out", "m.npz", "--quiet", cwd=tmp_path)[0] == 0
+    code, _, err = run("train", "proposed", "--robot", "myoleg", "--data", "m.npz", "--out", "m.pt", "--quiet",
+                       cwd=tmp_path)
+    assert code == 0, err
+    code, out, err = run("push", "--robot", "myoleg", "--controller", "dpmpb", "--model", "m.pt", "--pb-state", "0,1",
+                         "--offset", "1", "--trials", "1", "--quiet", cwd=tmp_path)
+    assert code == 0, err
+    printed = json.loads(out)
+    assert printed["robot"] == "myoleg" and printed["link"] == "torso" and printed["force_n"] == s["push"]["force_n"]
+    assert printed["body_state"] == "spine+0_offset+1_Barefoot" and printed["falls"] == 0
+    code, out, err = run("render", "--robot", "myoleg", "--out", "clip.gif", cwd=tmp_path)
+    assert code == 0, err
+    assert (tmp_path / "clip.gif").read_bytes()[:6] == b"GIF89a" and json.loads(out)["frames"] > 5
+    code, _, err = run("push", "--controller", "dpmpb", "--model", "m.pt", "--pb-state", "0,0", "--trials", "1",
+                       cwd=tmp_path)
+    assert code == 2 and "myoleg" in err and "humanoid" in err
+    for flags, says in ((["--spine", "20"], "torso lean 20 deg"), (["--link", "chest"], "--link chest: no such link"),
+                        (["--shoe", "Hard-Bare"], "MyoLeg stands on Barefoot")):
+        code, _, err = run("render", "--robot", "myoleg", *flags, "--out", "bad.gif", cwd=tmp_path)
+        assert code == 2 and err.count("\n") == 1 and says in err, err
+        assert not (tmp_path / "bad.gif").exists()
+
+
 def test_collect_on_myoleg_and_what_myoleg_cannot_be(params_dict, tmp_path):
     """E11 from the command line: `collect --robot myoleg` uses myoleg_study's collection; the
     shoe states of E8 are not MyoLeg's: one line, status 2, nothing written."""

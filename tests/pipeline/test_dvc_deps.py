@@ -27,12 +27,16 @@ def test_every_stage_lists_what_it_imports_and_nothing_else():
 
 
 # Stage modules shared by several stages: E1's collection (three experiments, and E11 on MyoLeg),
-# E2's training, E5's push tests and E9's grid (ours and E11's).
+# and every other experiment's on our robot and on MyoLeg (E11).
 COLLECT = {"collect", "collect_shoes", "collect_drawn", "myoleg_collect", "myoleg_collect_drawn"}
 SHARED = {"src/dpmpbkit/stages/e1_collect.py": COLLECT,
           "src/dpmpbkit/stages/e2_train.py": {"train", "myoleg_train"},
           "src/dpmpbkit/stages/e5_push.py": {"push", "myoleg_push"},
-          "src/dpmpbkit/stages/e9_generalisation.py": {"generalisation", "myoleg_generalisation"}}
+          "src/dpmpbkit/stages/e9_generalisation.py": {"generalisation", "myoleg_generalisation"},
+          "src/dpmpbkit/stages/e1_summary.py": {"collect_summary", "myoleg_collect_summary"},
+          "src/dpmpbkit/stages/e3_pb_map.py": {"pb_map", "myoleg_pb_map"},
+          "src/dpmpbkit/stages/e4_online.py": {"online", "myoleg_online"},
+          "src/dpmpbkit/stages/render_clips.py": {"render", "myoleg_render"}}
 
 
 def test_each_stage_module_belongs_to_its_stage_only():
@@ -60,7 +64,8 @@ def test_a_figure_module_is_a_dep_of_the_stages_that_draw_with_it_only():
     analysis = "src/dpmpbkit/analysis/"
     assert owners[analysis + "plotting_generalisation.py"] == {"generalisation", "myoleg_generalisation"}
     assert owners[analysis + "plotting_rate.py"] == {"control_rate"}
-    assert owners[analysis + "clips.py"] == {"render"}
+    assert owners[analysis + "clips.py"] == {"render", "myoleg_render"}
+    assert owners[analysis + "plotting_myoleg.py"] == {"myoleg_body_changes"}
     assert owners[analysis + "claims.py"] == {"summary", "report"}
     assert owners[analysis + "report.py"] == {"report"}
 

@@ -42,7 +42,9 @@ SMALL = {
                      "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 0.5], "trials": 1,
                                         "standing_steps": 4, "online_repeats": 2, "workers": 2,
                                         # MyoLeg's two-epoch p_k lie closer still: a weaker prior yet
-                                        "online_pb_prior": {"ours": 1e-6}, "control_epochs": {"ours": 2}}},
+                                        "online_pb_prior": {"ours": 1e-6}, "control_epochs": {"ours": 2}},
+                     "body_changes": {"loads": [[5.0, 0.15]], "plantarflexor_scales": [0.5], "trials": 2,
+                                      "step_s": 0.4, "sample_s": 0.05}},
 }
 
 
@@ -107,6 +109,15 @@ def test_every_stage_writes_its_outputs(pipeline):
     e9 = json.loads((pipeline / "metrics/myoleg_generalisation.json").read_text())["summary"]
     assert {"none", "pd_tuned", "ours_online", "ours_nearest"} <= set(e9) and e9["none"]["states"] == 2
     assert (pipeline / "figures/myoleg_generalisation.png").stat().st_size > 5_000
+    for fig in ("myoleg_collect", "myoleg_pb_map", "myoleg_pb", "myoleg_body_changes"):  # E1-E4 and the body changes
+        assert (pipeline / f"figures/{fig}.png").stat().st_size > 5_000, fig
+    for clip in ("myoleg_push_none", "myoleg_push_dpmpb"):
+        assert (pipeline / f"figures/{clip}.gif").read_bytes()[:6] == b"GIF89a"
+    assert set(json.loads((pipeline / "metrics/myoleg_online.json").read_text())) == {"random", "gradual", "proposed"}
+    assert set(json.loads((pipeline / "metrics/myoleg_pb.json").read_text())) == {"random", "gradual", "proposed"}
+    changes = json.loads((pipeline / "metrics/myoleg_body_changes.json").read_text())
+    assert list(changes["changes"]) == ["nominal", "offset +1 deg", "load 5 kg, 15 cm ahead", "plantarflexors x0.5"]
+    assert {"final_shift_m", "wrong_way_m", "peak_m"} <= set(changes["step_response"])
 
 
 def test_metric_files_have_the_named_keys(pipeline):

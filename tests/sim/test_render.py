@@ -40,6 +40,25 @@ def test_a_filmed_push_shows_the_arrow_only_while_the_push_acts():
     _check_mp4_decodes(video, len(images), images[0].size)
 
 
+
+def test_myoleg_is_filmed_from_its_side_with_its_feet_and_centre_of_pressure():
+    """The camera is the plant's: MyoLeg faces -y, so the view turns with it; the inset's support
+    polygon (the foot-floor contacts) and CoP are in MyoLeg's forward/left axes, the CoP inside."""
+    from dpmpbkit.robot import myoleg_kind
+
+    kind = myoleg_kind(PARAMS.myoleg)
+    push = dataclasses.replace(PARAMS.myoleg_study.push, standing_steps=2)
+    clip = film_push(kind, push, SMALL, BodyState(0.0, 0.0, 0.0, "Barefoot"), HoldController, push.force_n, 2, seed=1)
+    t = clip.frame_time_s
+    during = [_orange(f) for f, ti in zip(clip.frames, t) if 0.02 < ti < push.duration_s - 0.02]
+    before = [_orange(f) for f, ti in zip(clip.frames, t) if ti < -0.05]
+    assert during and before and min(during) > max(before) + 5  # the arrow, while the push acts
+    hull, zmp = clip.support[0], clip.zmp[0]
+    assert len(hull) >= 4 and hull[:, 0].max() - hull[:, 0].min() > 0.15  # the feet's length lies forward
+    assert hull[:, 0].min() < zmp[0] < hull[:, 0].max() and hull[:, 1].min() < zmp[1] < hull[:, 1].max()
+    assert zmp[0] > 0  # standing, the CoP is ahead of the ankles
+    assert compose_clip(clip, "None", kind.control_period_s)[0].size == (160, 120 + int(0.55 * 120))
+
 def _check_mp4_decodes(video: bytes, n_frames: int, size) -> None:
     import os
     import tempfile
@@ -77,3 +96,24 @@ def test_the_exported_mjcf_loads_and_stands_from_its_keyframe(tmp_path):
     assert abs(data.xpos[pelvis, 2] - start) < 0.05  # still standing after 1 s
     soft = PARAMS.shoes["Soft-Pink"]
     assert np.allclose(model.geom_solref[model.geom("pad_l0").id], soft.solref)
+
+
+def test_myoleg_exports_as_mjcf_with_its_edits_and_settled_keyframe(tmp_path):
+    """MyoLeg's file carries what the study edits in code (the floor at the pedestal's top, the
+    joints held, the lean), and its keyframe is the settled stance: it stays up for a second."""
+    from dpmpbkit.robot.export import myoleg_mjcf
+
+    path = tmp_path / "myoleg.xml"
+    path.write_text(myoleg_mjcf(PARAMS.myoleg, BodyState(5.0, 1.0, 0.0, "Barefoot")))
+    model = mujoco.MjModel.from_xml_path(str(path))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("standing").id)
+    mujoco.mj_forward(model, data)
+    held = {model.joint(model.eq_obj1id[i]).name for i in range(model.neq)
+            if model.eq_type[i] == mujoco.mjtEq.mjEQ_JOINT and model.eq_obj2id[i] < 0}
+    assert model.geom("floor").pos[2] > 0.01
+    assert held >= {f"{j}_{side}" for j in PARAMS.myoleg.held_joints for side in ("l", "r")}
+    pelvis, start = model.body("pelvis").id, data.xpos[model.body("pelvis").id, 2]
+    assert data.ncon > 0  # the feet on the floor
+    mujoco.mj_step(model, data, nstep=int(1.0 / model.opt.timestep))
+    assert abs(data.xpos[pelvis, 2] - start) < 0.05

@@ -158,6 +158,20 @@ def test_the_claims_on_myoleg_are_their_own_rows_and_c13_asks_for_a_clear_win_ov
     assert unmeasured["C13"] == "not measured" and "E11/C4" not in unmeasured
 
 
+def test_c1_to_c3_on_myoleg_come_from_its_own_files_only():
+    """E11/C1-C3 from myoleg_collect, myoleg_pb and myoleg_online: measured only when all three
+    are there, and their verdict follows MyoLeg's numbers, not ours."""
+    ours = run()
+    myoleg = {f"myoleg_{name}": copy.deepcopy(ours[name]) for name in ("collect", "pb", "online")}
+    myoleg["myoleg_pb"]["proposed"]["procrustes_disparity"] = 0.9  # MyoLeg's Proposed PBs: the most distorted
+    rows = {r.claim.split()[0]: r.verdict for r in evaluate_claims([dict(ours, **myoleg)], WRONG)}
+    assert rows["C2"] == "holds" and rows["E11/C2"] == "does not hold"
+    assert rows["E11/C1"] == "holds" and rows["E11/C3"] == "holds"
+    partial = {k: v for k, v in myoleg.items() if k != "myoleg_online"}
+    rows = {r.claim.split()[0] for r in evaluate_claims([dict(ours, **partial)], WRONG)}
+    assert "E11/C1" not in rows and "C1" in rows
+
+
 def test_claims_stages_keep_only_the_metric_files_those_stages_write():
     import pytest
 
@@ -166,6 +180,8 @@ def test_claims_stages_keep_only_the_metric_files_those_stages_write():
 
     assert stage_metric_files(["myoleg_push", "myoleg_generalisation"], ROOT / "dvc.yaml") == [
         "myoleg_control", "myoleg_generalisation"]
+    assert stage_metric_files(["myoleg_pb_map", "myoleg_online"], ROOT / "dvc.yaml") == [
+        "myoleg_pb", "myoleg_online"]
     with pytest.raises(ValueError, match="no such stage"):
         stage_metric_files(["myoleg_pushh"], ROOT / "dvc.yaml")
     with pytest.raises(ValueError, match="none of them writes"):

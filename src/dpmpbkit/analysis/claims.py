@@ -19,7 +19,7 @@ from .metrics import clearly_below
 
 # the metric files the claims read (metrics/<name>.json)
 METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation", "control_rate",
-                "myoleg_control", "myoleg_generalisation")
+                "myoleg_collect", "myoleg_pb", "myoleg_online", "myoleg_control", "myoleg_generalisation")
 MYOLEG = "E11/"  # the paper's claims measured again on MyoLeg (E11): "E11/C4 ...", ...
 
 
@@ -110,8 +110,13 @@ def evaluate_claims(runs: list[dict], wrong_pb_states_deg) -> list[ClaimRow]:
     as read from metrics/*.json; ``wrong_pb_states_deg``: the two (spine, offset) states of
     E6 (params.yaml's push.wrong_pb_states_deg).
     """
-    rows = []
+    return (_learning_claims(runs) + _push_claims(runs, wrong_pb_states_deg) + [_shoe_claim(runs), _rate_claim(runs)]
+            + _generalisation_claims(runs) + _myoleg_claims(runs))
 
+
+def _learning_claims(runs: list[dict]) -> list[ClaimRow]:
+    """C1-C3 from each run's ``collect``, ``pb`` and ``online`` files (E1-E4)."""
+    rows = []
     v = _collect(runs, ["collect/random/command_step_growth", "collect/gradual/command_step_growth",
                         "collect/proposed/command_step_growth", "collect/proposed/command_step_modulation"])
     v_mod_g = _collect(runs, ["collect/gradual/command_step_modulation"])
@@ -138,12 +143,6 @@ def evaluate_claims(runs: list[dict], wrong_pb_states_deg) -> list[ClaimRow]:
                          "by eye (Fig. sim-pb)",
                          f"state read off online p, error [deg] R {_ms(v[:, 0])}, G {_ms(v[:, 1])}, P {_ms(v[:, 2])}",
                          held, len(v)))
-
-    rows.extend(_push_claims(runs, wrong_pb_states_deg))
-    rows.append(_shoe_claim(runs))
-    rows.append(_rate_claim(runs))
-    rows.extend(_generalisation_claims(runs))
-    rows.extend(_myoleg_claims(runs))
     return rows
 
 
@@ -194,13 +193,16 @@ def _push_claims(runs: list[dict], wrong_pb_states_deg) -> list[ClaimRow]:
 
 
 def _myoleg_claims(runs: list[dict]) -> list[ClaimRow]:
-    """C4-C9, C12 and C13 (ours) on MyoLeg (E11), from myoleg_control.json and
-    myoleg_generalisation.json; the rows measured on our robot too start with :data:`MYOLEG`."""
+    """C1-C9, C12 and C13 (ours) on MyoLeg (E11), from its files myoleg_<name>.json; the rows
+    measured on our robot too start with :data:`MYOLEG`."""
+    learning = [{name: r[f"myoleg_{name}"] for name in ("collect", "pb", "online")} for r in runs
+                if all(f"myoleg_{name}" in r for name in ("collect", "pb", "online"))]
     myoleg = [{"control": r["myoleg_control"], **({"generalisation": r["myoleg_generalisation"]}
                                                    if "myoleg_generalisation" in r else {})}
               for r in runs if "myoleg_control" in r]
     wrong = sorted({k for r in myoleg for k in r["control"] if k.startswith("proposed_pb_")})
-    rows = _push_claims(myoleg, [wrong_pb_state(k) for k in wrong]) if len(wrong) == 2 else []
+    rows = _learning_claims(learning) if learning else []
+    rows += _push_claims(myoleg, [wrong_pb_state(k) for k in wrong]) if len(wrong) == 2 else []
     rows += _generalisation_claims(myoleg) if any("generalisation" in r for r in myoleg) else []
     for row in rows:
         row.claim = MYOLEG + row.claim

@@ -55,7 +55,8 @@ def _floor_inset(draw, hull: np.ndarray, zmp: np.ndarray, corner: tuple[int, int
         return (x0 + size / 2 + p[0] * scale, y0 + size / 2 - p[1] * scale)
 
     draw.rectangle((x0, y0, x0 + size, y0 + size), fill=(245, 245, 245), outline=(120, 120, 120))
-    draw.polygon([px(p) for p in hull], outline=(20, 150, 50), width=2)
+    if len(hull) >= 2:  # no polygon while the feet do not touch the floor
+        draw.polygon([px(p) for p in hull], outline=(20, 150, 50), width=2)
     if np.all(np.isfinite(zmp)):
         cx, cy = px(zmp)
         draw.ellipse((cx - 4, cy - 4, cx + 4, cy + 4), fill=(215, 20, 20))

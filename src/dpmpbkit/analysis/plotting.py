@@ -35,14 +35,14 @@ def show(fig, dpi: int = FIGURE_DPI) -> None:
     display(Image(data=buffer.getvalue()))
 
 
-def plot_collection(datasets: dict[str, Dataset], control_period_s: float):
+def plot_collection(datasets: dict[str, Dataset], control_period_s: float, spine_words=("spine pitch", "spine")):
     """Fig. "sim-collect": theta_ref and z_x over time for each collection method.
 
     Two rows per method: theta_ref and z_x of all body states one after another (named along
     the top; dotted lines between them); a red tick marks a fall, after which the robot was
     stood up again (the line breaks there). The last row: one body state (spine 0, offset 0)
     per method with theta_ref and z_x together, where the character of each method is
-    easiest to see.
+    easiest to see. ``spine_words``: what a body state's first angle is on the robot (long, short).
     """
     n = len(datasets)
     fig = plt.figure(figsize=(PAGE_WIDTH_IN, 1.05 * 2 * n + 2.6), layout="constrained")
@@ -78,7 +78,7 @@ def plot_collection(datasets: dict[str, Dataset], control_period_s: float):
                                [f"{b.spine_pitch_deg:+g}° / {b.ankle_offset_deg:+g}°" for b in ds.body_states],
                                fontsize=7)
                 top.tick_params(length=0)
-                top.set_xlabel("body state: spine pitch / ankle offset", fontsize=8)
+                top.set_xlabel(f"body state: {spine_words[0]} / ankle offset", fontsize=8)
             if row == n - 1 and k == 1:
                 ax.set_xlabel(f"time [s] ({len(ds.body_states)} body states one after another)", fontsize=8)
         k0 = next((i for i, b in enumerate(ds.body_states) if b.spine_pitch_deg == 0 and b.ankle_offset_deg == 0), 0)
@@ -149,8 +149,10 @@ def _grid_edges(grid: np.ndarray) -> list[tuple[int, int]]:
     return edges
 
 
-def plot_pb_maps(maps: dict, pb_metrics: dict, seed: int = 0, trajectories: dict | None = None):
-    """Fig. "sim-pb": PCA of each method's trained PBs, labelled (spine, offset) in degrees.
+def plot_pb_maps(maps: dict, pb_metrics: dict, seed: int = 0, trajectories: dict | None = None,
+                 spine_words=("spine pitch", "spine")):
+    """Fig. "sim-pb": PCA of each method's trained PBs, labelled (spine, offset) in degrees
+    (``spine_words``: what the first angle is on the robot, long and short).
 
     Neighbours on the body-state grid are joined (solid: same offset, spine changes;
     dashed: same spine, offset changes), so a distorted grid shows as crossing or folded
@@ -179,11 +181,11 @@ def plot_pb_maps(maps: dict, pb_metrics: dict, seed: int = 0, trajectories: dict
             ax.plot(t[:, 0], t[:, 1], "-", color=color, lw=1.4, zorder=4, label=f"online at {label}")
             ax.plot(t[0, 0], t[0, 1], "o", color=color, mfc="white", zorder=5)
             ax.plot(t[-1, 0], t[-1, 1], "*", color=color, ms=12, mec="k", zorder=5)
-        ax.plot([], [], " ", label="(a, b): trained p of spine a°, offset b°")
+        ax.plot([], [], " ", label=f"(a, b): trained p of {spine_words[1]} a°, offset b°")
         if trajectories and trajectories.get(method):
             ax.plot([], [], "o", color="0.4", mfc="white", ls="none", label="online p: start")
             ax.plot([], [], "*", color="0.4", mec="k", ms=10, ls="none", label="online p: end")
-        ax.plot([], [], color="0.55", lw=1.0, ls="-", label="grid: spine changes")
+        ax.plot([], [], color="0.55", lw=1.0, ls="-", label=f"grid: {spine_words[1]} changes")
         ax.plot([], [], color="0.55", lw=1.0, ls="--", label="grid: offset changes")
         m = pb_metrics.get(method, {})
         ev = proj.explained_variance_ratio
@@ -201,7 +203,7 @@ def plot_pb_maps(maps: dict, pb_metrics: dict, seed: int = 0, trajectories: dict
     for ax in panels[n + 1:]:
         ax.set_visible(False)
     cbar = fig.colorbar(sc, ax=panels[:n].tolist(), shrink=0.8, pad=0.02)
-    cbar.set_label("ankle offset [deg]  (marker size: spine pitch)", fontsize=8)
+    cbar.set_label(f"ankle offset [deg]  (marker size: {spine_words[0]})", fontsize=8)
     return fig
 
 

@@ -9,7 +9,7 @@ the code converts to SI at the point of use.
 """
 
 from .designs import design_settings
-from .myoleg import MyoLegParams, MyoLegSettleParams, MyoLegStanceParams, MyoLegStudyParams
+from .myoleg import MyoLegBodyChangeParams, MyoLegParams, MyoLegSettleParams, MyoLegStanceParams, MyoLegStudyParams
 from .params import Params
 from .loading import load_params, params_from_dict, read_params_dict, replace_checked
 from .rates import RateSetting, rate_online, rate_setting
@@ -22,4 +22,5 @@ __all__ = ["load_params", "params_from_dict", "read_params_dict", "replace_check
            "NoiseParams", "ShoeParams", "CollectParams", "ModelParams", "TrainParams", "TrainRunParams",
            "OnlineParams", "ControlParams", "PushParams", "ShoeExperimentParams", "DrawnStatesParams", "DesignParams",
            "GeneralisationParams", "RenderParams", "ControlRateParams", "RateSetting", "rate_online", "rate_setting",
-           "design_settings", "MyoLegParams", "MyoLegSettleParams", "MyoLegStanceParams", "MyoLegStudyParams"]
+           "design_settings", "MyoLegParams", "MyoLegSettleParams", "MyoLegStanceParams", "MyoLegStudyParams",
+           "MyoLegBodyChangeParams"]

@@ -87,6 +87,28 @@ class MyoLegParams:
 
 
 @dataclass(frozen=True)
+class MyoLegBodyChangeParams:
+    """E11's measurement of what each body change does to MyoLeg's push response (None
+    controller) and of its CoP response to a step of theta_ref."""
+
+    loads: tuple[tuple[float, float], ...]  # torso loads: (mass kg, forward of the torso m)
+    plantarflexor_scales: tuple[float, ...]  # every plantarflexor's force x this (MyoSuite's sarcopenia: 0.5)
+    trials: int
+    step_rad: float  # theta_ref step of the step response (+ and -)
+    step_s: float  # how long the step response is recorded
+    sample_s: float  # its sampling period (finer than the control period)
+
+    def __post_init__(self):
+        for kg, _ in self.loads:
+            _check(kg > 0, "loads", "a load's mass must be > 0 kg")
+        for scale in self.plantarflexor_scales:
+            _check(0 < scale <= 1, "plantarflexor_scales", "must be in (0, 1]")
+        _check(self.trials >= 2, "trials", "must be >= 2 (a spread over trials)")
+        _check(self.step_rad > 0, "step_rad", "must be > 0")
+        _check(self.step_s > 0 and 0 < self.sample_s <= self.step_s, "sample_s", "must be in (0, step_s]")
+
+
+@dataclass(frozen=True)
 class MyoLegStudyParams:
     """E11: the study's experiments on MyoLeg, with the constants this plant needs."""
 
@@ -96,6 +118,8 @@ class MyoLegStudyParams:
     train_runs: dict[str, str]  # the runs of train_runs trained on MyoLeg -> their data (train_runs' data)
     drawn_states: DrawnStatesParams  # ours (E9 on MyoLeg): spine_pitch_range_deg is the torso lean's
     generalisation: GeneralisationParams  # E9 on MyoLeg: its grid (lean, offset), designs and settings
+    online_test_states_deg: tuple[tuple[float, float], ...]  # E4 on MyoLeg: (lean, offset) of online p
+    body_changes: MyoLegBodyChangeParams
 
     def __post_init__(self):
         _check(self.train_epochs >= 1, "train_epochs", "must be >= 1")

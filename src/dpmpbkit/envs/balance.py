@@ -96,11 +96,7 @@ class BalanceEnv(gym.Env):
         else:
             self.observation_space = spaces.Box(self.state_low.astype(np.float32), self.state_high.astype(np.float32),
                                                 dtype=np.float32)
-        renders = self.plant.name == "humanoid"  # the camera draws our humanoid's soles and ZMP; MyoLeg: not yet
-        if render_mode is not None and not renders:
-            raise ValueError(f"render_mode {render_mode!r}: {self.plant.name} has no camera yet (only None)")
-        self.metadata = dict(self.metadata, render_fps=1.0 / self.plant.control_period_s,
-                             render_modes=["rgb_array"] if renders else [])
+        self.metadata = dict(self.metadata, render_fps=1.0 / self.plant.control_period_s)
         self.humanoid = None
         self._camera = None
 
@@ -212,7 +208,7 @@ class BalanceEnv(gym.Env):
         if self._camera is None:
             from ..robot.rendering import RobotCamera
 
-            self._camera = RobotCamera(self.humanoid, self.params.render)
+            self._camera = RobotCamera(self.humanoid, self.params.render, self.plant)
         return self._camera.frame()
 
     def close(self):

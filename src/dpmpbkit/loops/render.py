@@ -34,7 +34,7 @@ def film_push(plant: PlantKind, push: PushParams, render: RenderParams,
     state = {}
 
     def attach(robot, trial):
-        camera = RobotCamera(robot, render)
+        camera = RobotCamera(robot, render, plant)
         state.update(camera=camera, count=0)
 
         def take():

@@ -5,9 +5,11 @@ theta_ref = 0) as the keyframe ``standing`` (MuJoCo's viewer: Simulation > Load 
 
 from __future__ import annotations
 
+import warnings
+
 import mujoco
 
-from ..config import RobotParams, ShoeParams
+from ..config import MyoLegParams, RobotParams, ShoeParams
 from .body_state import BodyState
 from .humanoid import Humanoid
 
@@ -33,3 +35,25 @@ def body_state_mjcf(robot: RobotParams, shoes: dict[str, ShoeParams], body: Body
     key.ctrl = humanoid.data.ctrl.tolist()
     spec.compile()
     return spec.to_xml()
+
+
+def myoleg_mjcf(myoleg: MyoLegParams, body: BodyState, seed: int = 0) -> str:
+    """MJCF text of MyoLeg in ``body`` (torso lean; the offset is its controller's), standing: the
+    settled state as keyframe ``standing`` with the excitations of that moment (the muscle-length
+    controller itself is not in the file). Its meshes stay in the installed myo_sim package."""
+    from .myoleg import MyoLeg
+    from .myoleg_model import standing_spec
+
+    robot = MyoLeg(myoleg, body, seed)
+    robot.reset()
+    spec = standing_spec(myoleg, body.spine_pitch_deg, 0.0, 0.0)
+    spec.modelname = f"dpmpbkit MyoLeg, {body.label}"
+    key = spec.add_key()
+    key.name = "standing"
+    key.qpos = robot.data.qpos.tolist()
+    key.act = robot.data.act.tolist()
+    key.ctrl = robot.data.ctrl.tolist()
+    with warnings.catch_warnings():  # myo_sim attaches with an empty prefix (harmless here: the file loads)
+        warnings.simplefilter("ignore")
+        spec.compile()
+        return spec.to_xml()

@@ -26,15 +26,10 @@ import numpy as np
 from ..config import RobotParams, ShoeParams
 from . import kept, mjcf
 from .body_state import BodyState
+from .health import diverged
 from .layout import N_MUSCLES, N_ZMP
 
 RAMP_CHUNK_STEPS = 10  # physics steps between updates of the muscle targets along a ramp
-# MuJoCo's warnings that mean the simulation is no longer physics (it resets the state by
-# itself on a bad acceleration, so the pose alone cannot tell).
-DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                       mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_CONTACTFULL,
-                       mujoco.mjtWarning.mjWARN_CNSTRFULL)
-MAX_SPEED = 100.0  # m/s or rad/s: no body of a standing, pushed or falling robot moves this fast
 MUJOCO_WARNINGS: list[str] = []  # MuJoCo's own warning texts, newest last (kept out of the user's folder)
 
 
@@ -242,12 +237,7 @@ class Humanoid:
         """Mark the simulation diverged on any of MuJoCo's divergence warnings, a non-finite
         position, velocity or acceleration, or an absurd speed. Once diverged, it stays so
         until :meth:`reset`."""
-        d = self.data
-        if self.diverged:
-            return
-        warned = any(d.warning[w].number > 0 for w in DIVERGENCE_WARNINGS)
-        finite = np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() and np.isfinite(d.qacc).all()
-        self.diverged = bool(warned or not finite or np.abs(d.qvel).max() > MAX_SPEED)
+        self.diverged = self.diverged or diverged(self.data)
 
     def schedule_push(
         self,
@@ -297,6 +287,10 @@ class Humanoid:
             return np.full(2, np.nan)
         xy = self.data.site_xpos[self._load_cell_site, :2]
         return forces @ xy / total
+
+    def support_points_xy(self) -> np.ndarray:
+        """(12, 2): the load cells' world x-y; their hull is the support polygon."""
+        return self.data.site_xpos[self._load_cell_site, :2]
 
     def muscle_tension(self) -> np.ndarray:
         """f: the 12 muscle tensions (N), >= 0 (pull only), noise-free."""

@@ -26,8 +26,8 @@ import numpy as np
 from ..config import MyoLegParams
 from . import kept
 from .body_state import BodyState
-from .humanoid import DIVERGENCE_WARNINGS, MAX_SPEED
-from .myoleg_model import (FOOT_BODIES, FORWARD_LEFT_UP, LENGTH_TABLE_RAD, LINKS, ROBOT_NAME, SIDES,  # noqa: F401
+from .health import diverged
+from .myoleg_model import (CAMERA_LOOKAT_M, FOOT_BODIES, FORWARD_LEFT_UP, LENGTH_TABLE_RAD, LINKS, ROBOT_NAME, SIDES,  # noqa: F401
                            SUPPORT_AHEAD_M, check_body_state, compiled, state_labels)
 
 class MyoLeg:
@@ -166,6 +166,7 @@ class MyoLeg:
         so it is kept per process)."""
         p, m, d = self.params, self.model, self.data
         noise, self._noise_on = self._noise_on, False
+        hook, self.frame_hook = self.frame_hook, None  # a camera films from the standing start, as on ours
         self._stance_pose(p.stance.ankle_rad + math.radians(self.body_state.ankle_offset_deg))
         self._feet_flat()
         root = d.qpos[:7].copy()
@@ -179,7 +180,7 @@ class MyoLeg:
         self._run(targets, self._updates(p.settle.damped_s) * self._steps_per_update)
         m.dof_damping[self._ankle_dofs] = damping
         self._run(targets, self._updates(p.settle.free_s) * self._steps_per_update)
-        self._noise_on = noise
+        self._noise_on, self.frame_hook = noise, hook
 
     def _run(self, targets: np.ndarray, n: int) -> None:
         """n physics steps, the excitations updated every muscle-control period, a scheduled
@@ -228,12 +229,8 @@ class MyoLeg:
         return self.observe()
 
     def _check_health(self) -> None:
-        d = self.data
-        if self.diverged:
-            return
-        warned = any(d.warning[w].number > 0 for w in DIVERGENCE_WARNINGS)
-        finite = np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() and np.isfinite(d.qacc).all()
-        self.diverged = bool(warned or not finite or np.abs(d.qvel).max() > MAX_SPEED)
+        """Diverged (robot/health.py) stays so until :meth:`reset`."""
+        self.diverged = self.diverged or diverged(self.data)
 
     def schedule_push(self, force_n: float, duration_s: float, direction: tuple[float, float, float] = (1.0, 0.0, 0.0),
                       delay_s: float = 0.0, link: str = "torso") -> int:
@@ -258,11 +255,10 @@ class MyoLeg:
 
     # ------------------------------------------------------------------ sensors
 
-    def centre_of_pressure(self) -> tuple[np.ndarray, float]:
-        """z (forward, lateral; m) relative to the ankles' midpoint when stood up, and the
-        total vertical foot-floor force (N); z is NaN when no foot touches the floor."""
+    def _floor_contacts(self) -> tuple[float, np.ndarray, list[np.ndarray]]:
+        """(total vertical foot-floor force (N), its moment sum (world), the contact points)."""
         m, d = self.model, self.data
-        total, moment, force = 0.0, np.zeros(3), np.zeros(6)
+        total, moment, force, points = 0.0, np.zeros(3), np.zeros(6), []
         for i in range(d.ncon):
             c = d.contact[i]
             if self._floor not in (c.geom1, c.geom2):
@@ -271,10 +267,27 @@ class MyoLeg:
             vertical = abs((c.frame.reshape(3, 3).T @ force[:3])[2])
             total += vertical
             moment += vertical * c.pos
+            points.append(c.pos)
+        return total, moment, points
+
+    def centre_of_pressure(self) -> tuple[np.ndarray, float]:
+        """z (forward, lateral; m) relative to the ankles' midpoint when stood up, and the
+        total vertical foot-floor force (N); z is NaN when no foot touches the floor."""
+        total, moment, _ = self._floor_contacts()
         if total <= 1e-9:
             return np.full(2, np.nan), 0.0
         xy = FORWARD_LEFT_UP[:2] @ (moment / total - self._origin)
         return xy, total
+
+    def zmp_true(self) -> np.ndarray:
+        """The centre of pressure now, noise-free, world x-y (m); NaN with no foot on the floor."""
+        total, moment, _ = self._floor_contacts()
+        return moment[:2] / total if total > 1e-9 else np.full(2, np.nan)
+
+    def support_points_xy(self) -> np.ndarray:
+        """(K, 2): the foot-floor contact points' world x-y; their hull is the support polygon."""
+        _, _, points = self._floor_contacts()
+        return np.array(points).reshape(-1, 3)[:, :2]
 
     def muscle_tension(self) -> np.ndarray:
         """f: the state muscles' tensions (N), >= 0."""

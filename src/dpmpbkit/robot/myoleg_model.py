@@ -17,6 +17,7 @@ ROBOT_NAME = "myoleg"
 SIDES = ("l", "r")
 LINKS = ("torso", "pelvis", "femur_l", "femur_r", "tibia_l", "tibia_r")
 FORWARD_LEFT_UP = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # robot axes in world
+CAMERA_LOOKAT_M = (0.0, -0.06, 0.8)  # a camera's aim: below the whole body's centre of mass (0.92 m up)
 LEAN_RANGE_DEG = (-10.0, 10.0)  # torso lean (hip flexion) this plant was measured to stand in
 OFFSET_RANGE_DEG = (-1.5, 1.5)  # ankle offset: 1.7 cm/deg of standing CoP; +-1.5 deg stood at lean 0
 FOOT_BODIES = tuple(f"{b}_{s}" for b in ("calcn", "toes") for s in SIDES)
@@ -57,9 +58,8 @@ def _spec(model_name: str):
         raise ValueError(f"myoleg.model {model_name!r}: myo_sim cannot load it ({exc})") from None
 
 
-@lru_cache(maxsize=16)
-def compiled(myoleg: MyoLegParams, lean_deg: float, load_kg: float, load_forward_m: float) -> mujoco.MjModel:
-    """MyoLeg set up for standing (see the module's text), compiled; kept per process."""
+def standing_spec(myoleg: MyoLegParams, lean_deg: float, load_kg: float, load_forward_m: float) -> mujoco.MjSpec:
+    """myo_sim's MyoLeg as an MjSpec set up for standing (see the module's text)."""
     spec = _spec(myoleg.model)
     floor = spec.geom("floor")
     for geom in spec.geoms:  # the pedestal: a cylinder of the world whose top is at z = 0.015
@@ -68,6 +68,8 @@ def compiled(myoleg: MyoLegParams, lean_deg: float, load_kg: float, load_forward
             geom.contype = geom.conaffinity = 0
     floor.pos = [0.0, 0.0, top]
     floor.solref = list(myoleg.floor_solref)
+    if floor.material and spec.material(floor.material) is not None:  # visual only: its 1 % mirror pass
+        spec.material(floor.material).reflectance = 0.0  # would double a picture's cost on software OpenGL
     stance = {"hip_flexion": myoleg.stance.hip_rad + math.radians(lean_deg), "knee_angle": myoleg.stance.knee_rad}
     for side in SIDES:
         for joint in myoleg.held_joints:
@@ -79,6 +81,13 @@ def compiled(myoleg: MyoLegParams, lean_deg: float, load_kg: float, load_forward
         load = spec.body("torso").add_body(name="load", pos=[load_forward_m, myoleg.load_height_m, 0.0])
         load.mass, load.inertia, load.explicitinertial = load_kg, [0.01 * load_kg] * 3, True
     spec.option.timestep = myoleg.timestep_s
+    return spec
+
+
+@lru_cache(maxsize=16)
+def compiled(myoleg: MyoLegParams, lean_deg: float, load_kg: float, load_forward_m: float) -> mujoco.MjModel:
+    """MyoLeg set up for standing (:func:`standing_spec`), compiled; kept per process."""
+    spec = standing_spec(myoleg, lean_deg, load_kg, load_forward_m)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = spec.compile()

@@ -38,6 +38,12 @@ class Plant(Protocol):
     def sensor_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high): what s can read."""
 
+    def support_points_xy(self) -> np.ndarray:
+        """(K, 2) world x-y points whose convex hull is the support polygon now (a camera draws it)."""
+
+    def zmp_true(self) -> np.ndarray:
+        """The ZMP (centre of pressure) now, noise-free, world x-y (m); NaN with no floor contact."""
+
     @property
     def fallen(self) -> bool:
         """True once the robot has fallen (or its simulation diverged)."""
@@ -55,6 +61,9 @@ class PlantKind:
     make: Callable[[BodyState, int], Plant]
     check_body_state: Callable[[BodyState], None]  # ValueError naming what this robot cannot take
     axis_labels: tuple[str, str]  # what a body state's spine_pitch_deg and ankle_offset_deg are on it
+    spine_words: tuple[str, str]  # spine_pitch_deg on it in words, long and short ("spine pitch", "spine")
+    forward_xy: tuple[float, float]  # the robot's forward direction in the world's x-y (a camera films it from the side)
+    camera_lookat_m: tuple[float, float, float]  # where a camera looks (world, m)
 
     def __call__(self, body: BodyState, seed: int) -> Plant:
         return self.make(body, seed)
@@ -74,7 +83,8 @@ def humanoid_kind(robot: RobotParams, shoes: dict[str, ShoeParams]) -> PlantKind
 
     return PlantKind(ROBOT_NAME, robot.control_period_s, robot.timestep_s, STATE_LABELS, tuple(LINKS),
                      lambda body, seed: Humanoid(robot, shoes, body, seed), check,
-                     (r"spine pitch $\theta_{s-p}$", r"ankle offset $\theta^{offset}_{a-p}$"))
+                     (r"spine pitch $\theta_{s-p}$", r"ankle offset $\theta^{offset}_{a-p}$"), ("spine pitch", "spine"), (1.0, 0.0),
+                     (0.0, 0.0, 0.8))
 
 
 def myoleg_kind(myoleg: MyoLegParams) -> PlantKind:
@@ -84,4 +94,5 @@ def myoleg_kind(myoleg: MyoLegParams) -> PlantKind:
     return PlantKind(module.ROBOT_NAME, myoleg.control_period_s, myoleg.timestep_s, module.state_labels(myoleg),
                      module.LINKS, lambda body, seed: module.MyoLeg(myoleg, body, seed),
                      lambda body: module.check_body_state(myoleg, body),
-                     ("torso lean (hip flexion)", r"ankle offset $\theta^{offset}_{a-p}$"))
+                     ("torso lean (hip flexion)", r"ankle offset $\theta^{offset}_{a-p}$"), ("torso lean", "lean"),
+                     tuple(float(v) for v in module.FORWARD_LEFT_UP[0, :2]), module.CAMERA_LOOKAT_M)

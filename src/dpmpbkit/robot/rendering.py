@@ -1,6 +1,7 @@
 """Pictures of the robot with MuJoCo's offscreen renderer, with what makes the small motion
 visible drawn into the scene: the push force as an arrow while it acts, the ZMP as a red
-disc and the support polygon (the hull of the sole pads) on the floor.
+disc and the support polygon (the hull of the plant's support points: the sole pads, or
+MyoLeg's foot-floor contacts) on the floor.
 
 The OpenGL backend is MuJoCo's ``MUJOCO_GL``: ``dpmpbkit`` sets it to ``egl`` (headless)
 unless it is set already; if no EGL context can be made, OSMesa is tried.
@@ -8,11 +9,12 @@ unless it is set already; if no EGL context can be made, OSMesa is tried.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
 from ..config import RenderParams
-from . import mjcf
 
 ARROW_RGBA = np.array([1.0, 0.55, 0.0, 1.0], dtype=np.float32)
 ZMP_RGBA = np.array([0.85, 0.05, 0.05, 1.0], dtype=np.float32)
@@ -69,44 +71,51 @@ def _support_hull(points_xy: np.ndarray) -> np.ndarray:
         return out
 
     lower, upper = half(pts), half(reversed(pts))
-    return np.array(lower[:-1] + upper[:-1])
+    return np.array(lower[:-1] + upper[:-1]).reshape(-1, 2)
 
 
 class RobotCamera:
-    """Renders a :class:`~dpmpbkit.robot.Humanoid` from the side, with the overlays."""
+    """Renders a plant (:class:`~dpmpbkit.robot.Plant`: our humanoid or MyoLeg) from the side,
+    with the overlays; ``kind`` says where it looks and which way the robot faces."""
 
-    def __init__(self, humanoid, render: RenderParams):
-        self.humanoid = humanoid
-        self.renderer = make_renderer(humanoid.model, render.width_px, render.height_px)
+    def __init__(self, plant, render: RenderParams, kind):
+        self.plant = plant
+        self.renderer = make_renderer(plant.model, render.width_px, render.height_px)
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.camera.distance = render.camera_distance_m
-        self.camera.azimuth = render.camera_azimuth_deg
+        fx, fy = kind.forward_xy
+        # render.camera_azimuth_deg is for a robot facing +x; turned with the robot's forward
+        self.camera.azimuth = render.camera_azimuth_deg + (math.degrees(math.atan2(fy, fx)) if (fx, fy) != (1.0, 0.0) else 0.0)
         self.camera.elevation = render.camera_elevation_deg
-        self.camera.lookat[:] = (0.0, 0.0, 0.8)
-        model = humanoid.model
-        self._sites = np.array([model.site(n).id for n in mjcf.LOAD_CELL_NAMES])
+        self.camera.lookat[:] = kind.camera_lookat_m
+        self._to_robot = None if (fx, fy) == (1.0, 0.0) else np.array([[fx, fy], [-fy, fx]])  # world x-y -> forward, left
+        self._floor_z = float(plant.model.geom("floor").pos[2])
 
     def frame(self) -> np.ndarray:
         """An RGB picture (height, width, 3) of the robot now."""
         return self._render(self.renderer, self.camera)
 
     def support(self) -> tuple[np.ndarray, np.ndarray]:
-        """(the support polygon's corners (K, 2), the ZMP (2,)) now, m in the floor's x-y."""
-        return _support_hull(self.humanoid.data.site_xpos[self._sites, :2]), self.humanoid.zmp_true()
+        """(the support polygon's corners (K, 2), the ZMP (2,)) now, m on the floor in the robot's
+        (forward, left) axes about the world's origin."""
+        hull, zmp = _support_hull(self.plant.support_points_xy()), self.plant.zmp_true()
+        if self._to_robot is None:
+            return hull, zmp
+        return hull @ self._to_robot.T, self._to_robot @ zmp
 
     def _render(self, renderer, camera) -> np.ndarray:
-        h = self.humanoid
-        data = h.data
+        data = self.plant.data
         renderer.update_scene(data, camera)
         scene = renderer.scene
         scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False  # a shadow of the arrow on the floor reads as a 2nd push
-        hull = _support_hull(data.site_xpos[self._sites, :2])
+        hull = _support_hull(self.plant.support_points_xy())
+        z0 = self._floor_z
         for a, b in zip(hull, np.roll(hull, -1, axis=0)):
-            _connector(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.004, (*a, 0.003), (*b, 0.003), SUPPORT_RGBA)
-        zmp = h.zmp_true()
+            _connector(scene, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.004, (*a, z0 + 0.003), (*b, z0 + 0.003), SUPPORT_RGBA)
+        zmp = self.plant.zmp_true()
         if np.all(np.isfinite(zmp)):
-            _connector(scene, mujoco.mjtGeom.mjGEOM_CYLINDER, 0.025, (*zmp, 0.0), (*zmp, 0.008), ZMP_RGBA)
+            _connector(scene, mujoco.mjtGeom.mjGEOM_CYLINDER, 0.025, (*zmp, z0 + 0.0), (*zmp, z0 + 0.008), ZMP_RGBA)
         force = data.xfrc_applied[:, :3]
         for body in np.flatnonzero(np.linalg.norm(force, axis=1) > 0):
             tip = data.xipos[body]

@@ -9,6 +9,7 @@ from pathlib import Path
 from ..analysis.metrics import collect_metrics
 from ..data import Dataset
 from ..io import write_json
+from ..robot import PlantKind
 
 
 @dataclass
@@ -16,18 +17,20 @@ class SummaryResult:
     datasets: dict[str, Dataset]
     metrics: dict[str, dict]  # method -> collect_metrics
     control_period_s: float
+    spine_words: tuple[str, str]  # the plant's (robot/plant.py)
 
 
-def run(methods, control_period_s: float, data_dir: str | Path) -> SummaryResult:
-    """Read data/collect/<method>.npz of every method."""
+def run(methods, plant: PlantKind, data_dir: str | Path) -> SummaryResult:
+    """Read <data_dir>/<method>.npz of every method (collected on ``plant``)."""
     datasets = {m: Dataset.load(Path(data_dir) / f"{m}.npz") for m in methods}
-    return SummaryResult(datasets, {m: collect_metrics(ds) for m, ds in datasets.items()}, control_period_s)
+    return SummaryResult(datasets, {m: collect_metrics(ds) for m, ds in datasets.items()}, plant.control_period_s,
+                         plant.spine_words)
 
 
 def figures(result: SummaryResult) -> dict:
     from ..analysis.plotting import plot_collection
 
-    return {"sim_collect": plot_collection(result.datasets, result.control_period_s)}
+    return {"sim_collect": plot_collection(result.datasets, result.control_period_s, result.spine_words)}
 
 
 def save(result: SummaryResult, figure_path: str | Path, metrics_path: str | Path) -> None:

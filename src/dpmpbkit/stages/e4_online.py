@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.pb_space import AffineStateReadout, grid_disparity
-from ..config import CollectParams, OnlineParams, RobotParams, ShoeParams
+from ..config import CollectParams, OnlineParams
 from ..io import write_json, write_npz
 from ..loops import adapt_online
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import state_key
-from ..robot import ROBOT_NAME, BodyState, humanoid_kind
+from ..robot import BodyState, PlantKind
 from ..seeding import stream_seed
 
 
@@ -25,11 +25,12 @@ class OnlineResult:
     trajectories: dict  # method -> [(label, p after every update)]
     paths: dict  # "<method>/<state key>" -> p after every control step
     seed: int
+    spine_words: tuple[str, str]  # the plant's (robot/plant.py)
 
 
-def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams, online: OnlineParams,
-        model_dir: str | Path, progress: bool = True) -> OnlineResult:
-    """Adapt p online at every state of ``online.test_states_deg`` with every method's model."""
+def run(seed: int, plant: PlantKind, collect: CollectParams, online: OnlineParams, model_dir: str | Path,
+        progress: bool = True) -> OnlineResult:
+    """Adapt p online on ``plant`` at every state of ``online.test_states_deg`` with every method's model."""
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     tests = [tuple(t) for t in online.test_states_deg]
@@ -38,7 +39,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
     for method, (spine, offset) in tqdm([(m, t) for m in collect.methods for t in tests], desc="online",
                                         disable=not progress):
         if method not in loaded:
-            loaded[method] = TrainedModel.load(Path(model_dir) / f"{method}.pt", ROBOT_NAME, robot.control_period_s)
+            loaded[method] = TrainedModel.load(Path(model_dir) / f"{method}.pt", plant.name, plant.control_period_s)
         trained = loaded[method]
         pb, grid = trained.pb, trained.grid
         maps[method] = (pb, grid)
@@ -46,7 +47,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
         key = state_key(spine, offset)
         stream = stream_seed(seed, "online", collect.methods.index(method), tests.index((spine, offset)))
         adapter = OnlinePBAdapter(trained.model, np.zeros(pb.shape[1]), online)
-        path, losses, falls = adapt_online(adapter, body, stream, online.control_steps, humanoid_kind(robot, shoes), collect)
+        path, losses, falls = adapt_online(adapter, body, stream, online.control_steps, plant, collect)
         read = AffineStateReadout(pb, grid)(path[-1])[0]
         dist = np.linalg.norm(pb - path[-1], axis=1)
         nearest = int(np.argmin(dist))
@@ -64,7 +65,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: Co
         }
         trajectories.setdefault(method, []).append((f"({spine:g}, {offset:g})", path[online.n_thre:]))
         paths[f"{method}/{key}"] = path
-    return OnlineResult(metrics, maps, trajectories, paths, seed)
+    return OnlineResult(metrics, maps, trajectories, paths, seed, plant.spine_words)
 
 
 def row_labels(result: OnlineResult) -> dict[str, str]:
@@ -83,7 +84,8 @@ def figures(result: OnlineResult) -> dict:
     from ..analysis.plotting import plot_pb_maps
 
     pb_metrics = {m: {"procrustes_disparity": grid_disparity(pb, grid)} for m, (pb, grid) in result.maps.items()}
-    return {"sim_pb": plot_pb_maps(result.maps, pb_metrics, seed=result.seed, trajectories=result.trajectories)}
+    return {"sim_pb": plot_pb_maps(result.maps, pb_metrics, seed=result.seed, trajectories=result.trajectories,
+                                   spine_words=result.spine_words)}
 
 
 def save(result: OnlineResult, figure_path: str | Path, metrics_path: str | Path,

@@ -1,18 +1,19 @@
-"""Clips of E5's push (ours): the first trial of E5 at its body state filmed twice, with
-None and with DPMPB (the Proposed model, trained p of that state), as animated GIFs with
-the push arrow, the ZMP inside the support polygon and strips of z_x and theta_ref."""
+"""Clips of E5's push (ours; on our humanoid or MyoLeg): the first trial of E5 at its body
+state filmed twice, with None and with DPMPB (the Proposed model, trained p of that state),
+as animated GIFs with the push arrow, the ZMP inside the support polygon and strips of z_x
+and theta_ref."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..config import CollectParams, ControlParams, PushParams, RenderParams, RobotParams, ShoeParams
+from ..config import CollectParams, ControlParams, PushParams, RenderParams
 from ..control import HoldController, dpmpb_controller_factory
 from ..io import write_bytes
 from ..loops.render import PushClip, film_push
 from ..model import TrainedModel
-from ..robot import ROBOT_NAME, BodyState, humanoid_kind
+from ..robot import BodyState, PlantKind
 from ..seeding import stream_seed
 
 LABELS = {"none": "None (theta_ref held at 0)", "dpmpb": "DPMPB (Proposed model, trained p)"}
@@ -26,20 +27,20 @@ class RenderResult:
     gif_colors: int
 
 
-def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect: CollectParams, control: ControlParams,
-        push: PushParams, render: RenderParams, model_path: str | Path) -> RenderResult:
-    """Film trial 0 of E5 (the same seeds) with None and with DPMPB."""
+def run(seed: int, plant: PlantKind, collect: CollectParams, control: ControlParams, push: PushParams,
+        render: RenderParams, model_path: str | Path) -> RenderResult:
+    """Film trial 0 of E5 on ``plant`` (the same seeds) with None and with DPMPB."""
     import torch
 
     torch.set_num_threads(1)
-    trained = TrainedModel.load(model_path, ROBOT_NAME, robot.control_period_s)
+    trained = TrainedModel.load(model_path, plant.name, plant.control_period_s)
     body = BodyState(push.body_state_deg[0], push.body_state_deg[1], 0.0, collect.shoe)
     factories = {"none": HoldController,
                  "dpmpb": dpmpb_controller_factory(trained.model, trained.pb_of(body), control)}
     trial_seed = stream_seed(seed, "push_trials")
-    clips = {name: film_push(humanoid_kind(robot, shoes), push, render, body, factory, push.force_n, push.steps, trial_seed)
+    clips = {name: film_push(plant, push, render, body, factory, push.force_n, push.steps, trial_seed)
              for name, factory in factories.items()}
-    return RenderResult(clips, dict(LABELS), robot.control_period_s, render.gif_colors)
+    return RenderResult(clips, dict(LABELS), plant.control_period_s, render.gif_colors)
 
 
 def composed(result: RenderResult) -> dict:

@@ -51,6 +51,21 @@ def designs_table(metrics_dir: Path, designs: dict) -> str:
                   rows)
 
 
+def body_changes_table(metrics_dir: Path) -> str:
+    """E11: E_z with None after E5's push on MyoLeg for every body change, and its change from
+    the nominal body in standard errors (metrics/myoleg_body_changes.json)."""
+    changes = json.loads((metrics_dir / "myoleg_body_changes.json").read_text())["changes"]
+    rows = []
+    for name, m in changes.items():
+        if not m["stands"]:
+            rows.append([name, "cannot stand still", "–", "–", "–"])
+            continue
+        change = "–" if name == "nominal" else f"{m['E_z_change']:+.3f} ({m['E_z_change'] / m['E_z_change_se']:+.1f} SE)"
+        rows.append([name, f"{m['E_z']:.3f}", change, m["falls"], f"{m['standing_cop_forward_m'] * 100:.1f}"])
+    return _table(["body change", "E_z, None [m]", "change from nominal", "falls", "standing CoP ahead of the ankle [cm]"],
+                  rows)
+
+
 def cpu_of(record: dict) -> str:
     return record.get("cpu") or "not recorded"
 
@@ -134,7 +149,8 @@ def run(template_path: str | Path, metrics_dir: str | Path, params_path: str | P
               "designs": lambda: designs_table(metrics_dir, designs),
               "bench": lambda: bench_table(metrics_dir),
               "stage_times": lambda: stage_times_table(metrics_dir),
-              "ablations": lambda: ablations_table(metrics_dir)}
+              "ablations": lambda: ablations_table(metrics_dir),
+              "body_changes": lambda: body_changes_table(metrics_dir)}
     text = render(Path(template_path).read_text(), Metrics(metrics_dir, read_params_dict(params_path)), tables, root)
     return ReportResult(text)
 
