@@ -3,8 +3,8 @@
 
 DVC runs one stage at a time. Here each stage is its own `dvc repro --single-item` as soon
 as the stages it depends on are done, at most N at a time (a stage running K worker
-processes, E9's `generalisation.workers`, counts as K), the stage with the longest chain of
-work after it first. DVC releases its repo lock while a stage's command runs (what its own
+processes, E9's `generalisation.workers` and E11's, counts as K, and starts only when K cores
+are free), the ready stage with the longest chain of work after it first. DVC releases its repo lock while a stage's command runs (what its own
 parallel stage execution relies on); --wait-for-lock makes each process wait while another
 writes dvc.lock. Stages share no output, so the results are those of a plain `dvc repro`.
 A last plain `dvc repro` checks that nothing is out of date.
@@ -103,37 +103,58 @@ def changed_stages(nodes: list[str], needs: dict[str, set[str]]) -> set[str]:
     return todo
 
 
-def cores_of(stage: str) -> int:
-    """E9 runs ``generalisation.workers`` processes; every other stage one."""
-    if stage != "generalisation":
-        return 1
-    import yaml
+# Stages that run a pool of worker processes (E9 and E11's E9): the params.yaml key of its size.
+WORKERS_KEY = {"generalisation": ("generalisation", "workers"),
+               "myoleg_generalisation": ("myoleg_study", "generalisation", "workers")}
 
-    return int(yaml.safe_load(Path("params.yaml").read_text())["generalisation"]["workers"])
+
+def cores_of(stage: str, params: dict | None = None) -> int:
+    """The worker processes of a stage of WORKERS_KEY (its key in params.yaml); every other stage one."""
+    if stage not in WORKERS_KEY:
+        return 1
+    if params is None:
+        import yaml
+
+        params = yaml.safe_load(Path("params.yaml").read_text())
+    for key in WORKERS_KEY[stage]:
+        params = params[key]
+    return int(params)
+
+
+def next_stage(ready: list[str], busy: int, jobs: int, cores: dict[str, int]) -> str | None:
+    """The stage to start now: the first ready one (in priority order) once its cores are free
+    (a stage wider than the machine: once it is idle); None while it waits, so that a wide stage
+    is not starved by narrow ones after it."""
+    if ready and busy + min(cores[ready[0]], jobs) <= jobs:
+        return ready[0]
+    return None
 
 
 def schedule(waiting: list[str], needs: dict[str, set[str]], done: set[str], jobs: int,
              seconds: dict[str, float], t0: float) -> list[str]:
-    """Run the stages of ``waiting`` (in priority order): start the first ready one whenever
-    fewer than ``jobs`` cores are busy. After a failure nothing new starts and the running
+    """Run the stages of ``waiting`` (in priority order): start the first ready one whenever its
+    cores are free (:func:`next_stage`). After a failure nothing new starts and the running
     ones are let finish. Returns the failed stages; ``seconds`` gets each stage's wall time."""
     running: dict[str, tuple[subprocess.Popen, float, int]] = {}
     failed: list[str] = []
+    import yaml
+
+    params = yaml.safe_load(Path("params.yaml").read_text())
+    cores = {n: cores_of(n, params) for n in waiting}
 
     def stamp() -> str:
         return f"[{(time.monotonic() - t0) / 60:5.1f} min]"
 
     try:
         while (waiting and not failed) or running:
-            busy = sum(cores for _, _, cores in running.values())
-            ready = [n for n in waiting if needs[n] <= done]
-            if ready and busy < jobs and not failed:
-                stage = ready[0]
+            busy = sum(width for _, _, width in running.values())
+            stage = next_stage([n for n in waiting if needs[n] <= done], busy, jobs, cores)
+            if stage is not None and not failed:
                 waiting.remove(stage)
                 with open(LOGS / f"{stage}.log", "w") as log:
                     proc = subprocess.Popen(["dvc", "--wait-for-lock", "repro", "--single-item", stage],
                                             stdout=log, stderr=subprocess.STDOUT)
-                running[stage] = (proc, time.monotonic(), cores_of(stage))
+                running[stage] = (proc, time.monotonic(), cores[stage])
                 print(f"{stamp()} start  {stage}", flush=True)
                 continue
             time.sleep(0.5)

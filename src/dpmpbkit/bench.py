@@ -14,7 +14,8 @@ control period; added to ``metrics/bench.json`` under ``rates``.
 ensemble's control step and one online update of its members.
 ``kernels``: the ideas inside the compiled rollout, each against what it replaced
 (:mod:`dpmpbkit.bench_kernels`).
-``train``: wall time of training one DPMPB at the default params.
+``train``: one training step in parts (forward, backward, AdamW; :mod:`dpmpbkit.bench_train`)
+and the wall time of training one DPMPB at the default params.
 Everything runs on one thread.
 """
 
@@ -297,7 +298,7 @@ def main(parts: list[str] | None = None) -> int:
 
             old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
             write_json("metrics/bench.json", {**{k: r[k] for k in BENCH_JSON_KEYS}, "cpu": cpu_model(),
-                                              **({"rates": old["rates"]} if "rates" in old else {})})
+                                              **{k: old[k] for k in ("rates", "train_step") if k in old}})
         elif part == "ensemble":
             r = bench_ensemble(params)
             print(f"E9's ours design, one thread: {r['members']} models, {r['control_epochs']} control rounds per step, "
@@ -311,8 +312,15 @@ def main(parts: list[str] | None = None) -> int:
 
             print_kernels(params)
         elif part == "train":
+            from .bench_train import print_train_step
+            from .io import read_json, write_json
+            from .machine import cpu_model
+
+            step = print_train_step(params)
+            old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
+            write_json("metrics/bench.json", {**old, "train_step": {**step, "cpu": cpu_model()}})
             r = bench_train(params)
-            print(f"training one DPMPB ({r['epochs']} epochs, proposed data): {r['train_s']:.1f} s")
+            print(f"  training one DPMPB      {r['train_s']:8.1f} s ({r['epochs']} epochs, proposed data)")
         else:
             print(f"unknown benchmark part {part!r}; known: sim, control, ensemble, kernels, train", file=sys.stderr)
             return 2

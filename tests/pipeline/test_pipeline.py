@@ -116,7 +116,7 @@ def test_every_stage_writes_its_outputs(pipeline):
     assert set(json.loads((pipeline / "metrics/myoleg_online.json").read_text())) == {"random", "gradual", "proposed"}
     assert set(json.loads((pipeline / "metrics/myoleg_pb.json").read_text())) == {"random", "gradual", "proposed"}
     changes = json.loads((pipeline / "metrics/myoleg_body_changes.json").read_text())
-    assert list(changes["changes"]) == ["nominal", "offset +1 deg", "load 5 kg, 15 cm ahead", "plantarflexors x0.5"]
+    assert set(changes["changes"]) == {"nominal", "offset +1 deg", "load 5 kg, 15 cm ahead", "plantarflexors x0.5"}
     assert {"final_shift_m", "wrong_way_m", "peak_m"} <= set(changes["step_response"])
 
 
@@ -177,7 +177,7 @@ def test_every_executed_notebook_shows_its_figures(pipeline):
     executed = sorted((pipeline / "outputs/notebooks").glob("*.ipynb"))
     lock = yaml.safe_load((pipeline / "dvc.lock").read_text())["stages"]
     listed = {o["path"] for stage in lock.values() for o in stage.get("outs", []) if o["path"].endswith(".ipynb")}
-    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 38  # 8 trainings; E11: 12 on MyoLeg
+    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 43  # 8 trainings; E11: 17 on MyoLeg
     # the summary is tables only; the report is Markdown that links the figure files
     for nb in (n for n in executed if n.name not in ("08_summary.ipynb", "12_report.ipynb")):
         doc = json.loads(nb.read_text())

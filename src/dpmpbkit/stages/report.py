@@ -56,7 +56,7 @@ def body_changes_table(metrics_dir: Path) -> str:
     the nominal body in standard errors (metrics/myoleg_body_changes.json)."""
     changes = json.loads((metrics_dir / "myoleg_body_changes.json").read_text())["changes"]
     rows = []
-    for name, m in changes.items():
+    for name, m in sorted(changes.items(), key=lambda kv: kv[0] != "nominal"):  # nominal first
         if not m["stands"]:
             rows.append([name, "cannot stand still", "–", "–", "–"])
             continue
@@ -64,6 +64,27 @@ def body_changes_table(metrics_dir: Path) -> str:
         rows.append([name, f"{m['E_z']:.3f}", change, m["falls"], f"{m['standing_cop_forward_m'] * 100:.1f}"])
     return _table(["body change", "E_z, None [m]", "change from nominal", "falls", "standing CoP ahead of the ankle [cm]"],
                   rows)
+
+
+def body_changes_largest(metrics_dir: Path, n: int = 3) -> str:
+    """E11: the ``n`` body changes that raise E_z (None) the most, in words."""
+    changes = json.loads((metrics_dir / "myoleg_body_changes.json").read_text())["changes"]
+    measured = sorted(((m["E_z"], name) for name, m in changes.items() if m["stands"] and name != "nominal"),
+                      reverse=True)[:n]
+    return ", ".join(f"{ez:.2f} m with {name}" for ez, name in measured)
+
+
+def train_step_table(metrics_dir: Path) -> str:
+    """``python -m dpmpbkit bench train``: one training step in parts (metrics/bench.json's train_step)."""
+    step = json.loads((metrics_dir / "bench.json").read_text()).get("train_step")
+    if step is None:
+        return "(not measured yet: `python -m dpmpbkit bench train`)"
+    rows = [[name.replace("_", " "), f"{m['forward_ms']:.2f}", f"{m['backward_ms']:.2f}", f"{m['adamw_ms']:.2f}",
+             f"{m['step_ms']:.2f}", f"{m['gflops']:.1f}"] for name, m in step["runs"].items()]
+    return (_table(["training run", "forward [ms]", "backward [ms]", "AdamW [ms]", "one step [ms]", "GFLOP/s"], rows)
+            + f"\n\nBatch {step['batch']} windows of {step['sequence_length']} steps, "
+            f"{step['forward_macs_per_sample_step'] / 1e3:.0f} k multiply-adds per sample and step forward; "
+            f"one thread of {cpu_of(step)}.")
 
 
 def cpu_of(record: dict) -> str:
@@ -150,7 +171,9 @@ def run(template_path: str | Path, metrics_dir: str | Path, params_path: str | P
               "bench": lambda: bench_table(metrics_dir),
               "stage_times": lambda: stage_times_table(metrics_dir),
               "ablations": lambda: ablations_table(metrics_dir),
-              "body_changes": lambda: body_changes_table(metrics_dir)}
+              "body_changes": lambda: body_changes_table(metrics_dir),
+              "body_changes_largest": lambda: body_changes_largest(metrics_dir),
+              "train_step": lambda: train_step_table(metrics_dir)}
     text = render(Path(template_path).read_text(), Metrics(metrics_dir, read_params_dict(params_path)), tables, root)
     return ReportResult(text)
 

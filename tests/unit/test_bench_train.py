@@ -1,0 +1,25 @@
+"""bench train: the parts of one training step, and the work it does."""
+
+import dataclasses
+
+import numpy as np
+
+from conftest import PARAMS, collect_with
+from dpmpbkit.bench_train import bench_train_step, forward_macs
+from dpmpbkit.model.dpmpb import DPMPB
+
+
+def test_the_multiply_adds_are_the_paper_sizes():
+    # 29 inputs -> 200 -> 100 -> 30, two LSTM layers of 30, 30 -> 30 -> 100 -> 200 -> 26 (paper section II-A)
+    fc = 29 * 200 + 200 * 100 + 100 * 30 + 30 * 30 + 30 * 100 + 100 * 200 + 200 * 26
+    assert forward_macs(DPMPB(26, 1, PARAMS.model)) == fc + 2 * 4 * 30 * (30 + 30)
+
+
+def test_each_part_of_a_step_is_timed_for_both_kinds_of_run():
+    p = dataclasses.replace(PARAMS, collect=dataclasses.replace(PARAMS.collect, steps_per_state=40),
+                            train=dataclasses.replace(PARAMS.train, holdout_block=4, sequence_length=8))
+    r = bench_train_step(p, steps=3, data=collect_with(p, "proposed"))
+    assert set(r["runs"]) == {"plain", "open_loop_6"}
+    for m in r["runs"].values():
+        parts = [m["forward_ms"], m["backward_ms"], m["adamw_ms"]]
+        assert all(x > 0 for x in parts) and np.isclose(sum(parts), m["step_ms"]) and m["gflops"] > 0
