@@ -130,16 +130,20 @@ def _cmd_push(args) -> int:
     return 0
 
 
+def _check_shoe(p, robot: str, shoe: str) -> None:
+    """ConfigError unless ``robot`` can stand on ``shoe`` (ours: params.yaml's shoes; MyoLeg: its one floor)."""
+    shoes = list(p.shoes) if robot == "humanoid" else [p.myoleg.floor]
+    if shoe not in shoes:
+        raise ConfigError(f"--shoe {shoe}: unknown shoe ({ROBOT_WORDS[robot]} stands on {', '.join(shoes)})")
+
+
 def _push_setup(args):
     """The params, study (robot), body state, push and controller of a push/render command line, checked."""
     from .robot import BodyState
     from .study import study_of
 
     if args.shoe is not None:
-        p0 = load_params(args.params)
-        shoes = p0.shoes if args.robot == "humanoid" else {p0.myoleg.floor: None}
-        if args.shoe not in shoes:
-            raise ConfigError(f"--shoe {args.shoe}: unknown shoe ({ROBOT_WORDS[args.robot]} stands on {', '.join(shoes)})")
+        _check_shoe(load_params(args.params), args.robot, args.shoe)
     p = _params(args)
     study = study_of(args.robot, p)
     if study.push.link not in study.plant.links:
@@ -198,9 +202,7 @@ def _cmd_export_mjcf(args) -> int:
     p = load_params(args.params)
     study = study_of(args.robot, p)
     shoe = args.shoe or study.collect.shoe
-    shoes = p.shoes if args.robot == "humanoid" else {p.myoleg.floor: None}
-    if shoe not in shoes:
-        raise ConfigError(f"--shoe {shoe}: unknown shoe ({ROBOT_WORDS[args.robot]} stands on {', '.join(shoes)})")
+    _check_shoe(p, args.robot, shoe)
     body = BodyState(args.spine, args.offset, args.elbow, shoe)
     study.plant.check_body_state(body)
     _writable(args.out, "--out", overwrite=args.force)
