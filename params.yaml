@@ -77,6 +77,8 @@ train:                                # ours to choose (the paper does not say)
   holdout_fraction: 0.2               # part of every body state's data held out for evaluation:
   holdout_block: 30                   # blocks of this many steps, every 5th block (1 / fraction) held out
   rollout_steps_eval: 6
+  trainer: compiled                   # compiled: numba kernels, a hand-written backward pass (bench train, README);
+                                      #   autograd: PyTorch's. The same loss and AdamW, float32 both
 
 online:                               # E4, paper section II-D
   n_thre: 50                          # N^online_thre

@@ -1,4 +1,5 @@
-"""``python -m dpmpbkit bench train``: where one training step of DPMPB spends its time.
+"""``python -m dpmpbkit bench train``: where one training step of DPMPB spends its time, with
+PyTorch's autograd and with the compiled trainer, side by side.
 
 One step of :func:`dpmpbkit.model.train_dpmpb` on a window batch of the pipeline's data (or
 a short collection when the pipeline has not run), one thread, split into the forward pass
@@ -40,57 +41,77 @@ def _data(params):
                     params.collect, params.seed, 0, progress=False), "a short collection (2 body states)")
 
 
+def _time_parts(trainer, name: str, s_win, u_win, k_win, steps: int) -> tuple[float, ...]:
+    """Seconds of (forward, backward, AdamW) of one step of ``trainer`` (compiled: forward and
+    backward are one kernel call, reported as the backward with forward 0)."""
+    import torch
+
+    t0 = time.perf_counter()
+    if name == "autograd":
+        loss = trainer.loss(s_win, u_win, trainer.pb_t[torch.as_tensor(k_win)], steps)
+        t1 = time.perf_counter()
+        trainer.opt.zero_grad()
+        loss.backward()
+        t2 = time.perf_counter()
+        trainer.opt.step()
+        loss.item()
+    else:
+        t1 = t0
+        trainer.loss_and_gradient(s_win, u_win, trainer.pb[k_win], steps)
+        t2 = time.perf_counter()
+        trainer.update(k_win)
+    return t1 - t0, t2 - t1, time.perf_counter() - t2
+
+
+BLOCK = 25  # steps of one trainer before the other's: each runs as in training, warm, and a drift hits both
+
+
 def bench_train_step(params, steps: int = 150, data=None) -> dict:
-    """Median ms of each part of one training step, for a run without and with the open-loop term
-    (on ``data``, default the pipeline's Proposed collection)."""
+    """Median ms of each part of one training step, today's autograd trainer and the compiled one
+    side by side (in alternate blocks of the same batches, so that a change of the machine's speed hits both), for a
+    run without and with the open-loop term (on ``data``, default the pipeline's Proposed collection)."""
     import torch
 
     from .model.dpmpb import DPMPB
-    from .model.training import _loss_with_open_loop, _windows
+    from .model.training import _windows, training_step
 
     torch.set_num_threads(1)  # as the training stage runs
     data, source = _data(params) if data is None else (data, "given")
     tp = params.train
     s = torch.as_tensor(data.s, dtype=torch.float32)
     u = torch.as_tensor(data.u, dtype=torch.float32)
+    torch.manual_seed(0)
     model = DPMPB(s.shape[1], u.shape[1], params.model)
     model.set_normalisation(s, u)
-    s_n, u_n = model.normalise_s(s), model.normalise_u(u)
-    pb = torch.zeros(data.n_states, params.model.n_pb, requires_grad=True)
-    opt = torch.optim.AdamW([{"params": list(model.parameters()), "lr": tp.learning_rate, "weight_decay": 0.0},
-                             {"params": [pb], "lr": tp.pb_learning_rate, "weight_decay": 0.0}])
+    s_n, u_n = model.normalise_s(s).numpy(), model.normalise_u(u).numpy()
+    pb = np.zeros((data.n_states, params.model.n_pb))
+    trainers = {name: training_step(name, model, pb, True, tp) for name in ("autograd", "compiled")}
     held = data.split(tp.holdout_fraction, tp.holdout_block)
-    starts = torch.as_tensor(_windows(data.segments(~held), tp.sequence_length, tp.window_stride))
-    offsets = torch.arange(tp.sequence_length + 1)
-    k_idx = torch.as_tensor(data.state_index)
-    gen = torch.Generator().manual_seed(0)
+    starts = _windows(data.segments(~held), tp.sequence_length, tp.window_stride)
+    offsets = np.arange(tp.sequence_length + 1)
+    k_idx = np.asarray(data.state_index)
+    rng = np.random.default_rng(0)
     open_loop = max([r.open_loop_steps for r in params.train_runs.values()], default=0)
     out = {"data": source, "batch": tp.batch_size, "sequence_length": tp.sequence_length,
            "forward_macs_per_sample_step": forward_macs(model), "runs": {}}
-    for name, steps_ol in (("plain", 0), (f"open_loop_{open_loop}", open_loop)):
-        parts = []
-        for i in range(steps + 20):
-            idx = starts[torch.randint(len(starts), (tp.batch_size,), generator=gen)][:, None] + offsets
-            t0 = time.perf_counter()
-            if steps_ol:
-                loss = _loss_with_open_loop(model, s_n[idx], u_n[idx], pb[k_idx[idx[:, 0]]], steps_ol)
-            else:
-                pred, _ = model.forward_normalised(s_n[idx[:, :-1]], u_n[idx[:, :-1]], pb[k_idx[idx[:, 0]]])
-                loss = torch.mean((pred - s_n[idx[:, 1:]]) ** 2)
-            t1 = time.perf_counter()
-            opt.zero_grad()
-            loss.backward()
-            t2 = time.perf_counter()
-            opt.step()
-            loss.item()
-            t3 = time.perf_counter()
-            if i >= 20:  # after the warm-up
-                parts.append((t1 - t0, t2 - t1, t3 - t2))
-        ms = np.median(np.array(parts), axis=0) * 1e3
+    for run, steps_ol in (("plain", 0), (f"open_loop_{open_loop}", open_loop)):
+        parts: dict[str, list] = {name: [] for name in trainers}
+        for block in range(-1, -(-steps // BLOCK)):  # block -1: the warm-up
+            batches = [starts[rng.integers(len(starts), size=tp.batch_size)][:, None] + offsets for _ in range(BLOCK)]
+            for name, trainer in trainers.items():
+                for idx in batches:
+                    t = _time_parts(trainer, name, s_n[idx], u_n[idx], k_idx[idx[:, 0]], steps_ol)
+                    if block >= 0:
+                        parts[name].append(t)
         sample_steps = tp.batch_size * (tp.sequence_length + steps_ol)
         macs = 3 * out["forward_macs_per_sample_step"] * sample_steps  # forward + backward (about twice the forward)
-        out["runs"][name] = {"forward_ms": float(ms[0]), "backward_ms": float(ms[1]), "adamw_ms": float(ms[2]),
-                             "step_ms": float(ms.sum()), "gflops": float(2 * macs / (ms.sum() * 1e-3) / 1e9)}
+        out["runs"][run] = {}
+        for name, times in parts.items():
+            ms = np.median(np.array(times), axis=0) * 1e3
+            step_ms = float(np.median(np.sum(times, axis=1)) * 1e3)
+            out["runs"][run][name] = {"forward_ms": float(ms[0]), "backward_ms": float(ms[1]), "adamw_ms": float(ms[2]),
+                                      "step_ms": step_ms, "gflops": float(2 * macs / (step_ms * 1e-3) / 1e9)}
+        out["runs"][run]["speedup"] = out["runs"][run]["autograd"]["step_ms"] / out["runs"][run]["compiled"]["step_ms"]
     return out
 
 
@@ -99,8 +120,12 @@ def print_train_step(params) -> dict:
     r = bench_train_step(params)
     print(f"one DPMPB training step, one thread (batch {r['batch']} windows x {r['sequence_length']} steps; "
           f"{r['forward_macs_per_sample_step'] / 1e3:.0f} k multiply-adds per sample and step forward; "
-          f"data: {r['data']})")
-    for name, m in r["runs"].items():
-        print(f"  {name:<16} forward {m['forward_ms']:6.2f} ms, backward {m['backward_ms']:6.2f} ms, "
-              f"AdamW {m['adamw_ms']:5.2f} ms: {m['step_ms']:6.2f} ms a step ({m['gflops']:.1f} GFLOP/s)")
+          f"data: {r['data']}); autograd and compiled in alternate blocks of {BLOCK} steps")
+    for run, by in r["runs"].items():
+        for name in ("autograd", "compiled"):
+            m = by[name]
+            print(f"  {run:<12} {name:<9} forward {m['forward_ms']:6.2f} ms, backward {m['backward_ms']:6.2f} ms, "
+                  f"AdamW {m['adamw_ms']:5.2f} ms: {m['step_ms']:6.2f} ms a step ({1e3 / m['step_ms']:5.0f} steps/s, "
+                  f"{m['gflops']:.1f} GFLOP/s)")
+        print(f"  {run:<12} compiled / autograd: {by['speedup']:.2f} x faster")
     return r

@@ -15,11 +15,15 @@ def test_the_multiply_adds_are_the_paper_sizes():
     assert forward_macs(DPMPB(26, 1, PARAMS.model)) == fc + 2 * 4 * 30 * (30 + 30)
 
 
-def test_each_part_of_a_step_is_timed_for_both_kinds_of_run():
+def test_each_part_of_a_step_is_timed_for_both_trainers_and_both_kinds_of_run():
     p = dataclasses.replace(PARAMS, collect=dataclasses.replace(PARAMS.collect, steps_per_state=40),
                             train=dataclasses.replace(PARAMS.train, holdout_block=4, sequence_length=8))
     r = bench_train_step(p, steps=3, data=collect_with(p, "proposed"))
     assert set(r["runs"]) == {"plain", "open_loop_6"}
-    for m in r["runs"].values():
-        parts = [m["forward_ms"], m["backward_ms"], m["adamw_ms"]]
-        assert all(x > 0 for x in parts) and np.isclose(sum(parts), m["step_ms"]) and m["gflops"] > 0
+    for by in r["runs"].values():
+        for trainer in ("autograd", "compiled"):
+            m = by[trainer]
+            parts = [m["forward_ms"], m["backward_ms"], m["adamw_ms"]]
+            assert all(x > 0 for x in parts[1:]) and m["step_ms"] > 0 and m["gflops"] > 0
+            assert (parts[0] > 0) == (trainer == "autograd")  # compiled: forward and backward are one call
+        assert by["speedup"] == by["autograd"]["step_ms"] / by["compiled"]["step_ms"]

@@ -141,6 +141,9 @@ class ModelParams:
         _check(self.lstm_layers >= 1, "lstm_layers", "must be >= 1")
 
 
+TRAINERS = ("compiled", "autograd")
+
+
 @dataclass(frozen=True)
 class TrainParams:
     """Training of W and the parametric biases p_k (Adam, MSE)."""
@@ -155,8 +158,10 @@ class TrainParams:
     holdout_fraction: float
     holdout_block: int
     rollout_steps_eval: int
+    trainer: str  # "compiled" (model/train_kernels.py) or "autograd" (PyTorch): the same loss and AdamW
 
     def __post_init__(self):
+        _check(self.trainer in TRAINERS, "trainer", f"must be one of {', '.join(TRAINERS)}")
         _check(self.epochs >= 1, "epochs", "must be >= 1")
         _check(self.learning_rate > 0, "learning_rate", "must be > 0")
         _check(self.pb_learning_rate > 0, "pb_learning_rate", "must be > 0")

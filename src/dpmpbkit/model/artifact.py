@@ -80,7 +80,7 @@ class TrainedModel:
                              f"({1 / self.control_period_s:g} Hz); this run drives {robot} at {control_period_s:g} s "
                              f"({1 / control_period_s:g} Hz)")
 
-    FORMAT_VERSION = 2  # of the model file; load refuses any other (1: no robot, period or state layout)
+    FORMAT_VERSION = 3  # of the model file; load refuses any other (1: no robot, period or state layout; 2: no trainer)
 
     def save(self, path: str | Path) -> None:
         """Write the model file atomically (the same params give the same bytes: no wall times inside)."""

@@ -98,8 +98,17 @@ class MyoLeg:
     def target_muscle_lengths(self, theta_ref: float) -> np.ndarray:
         """l_target (m) of the ankle muscles for the command theta_ref (rad)."""
         angle = self.params.stance.ankle_rad + theta_ref + math.radians(self.body_state.ankle_offset_deg)
-        return np.array([np.interp(angle, LENGTH_TABLE_RAD, self._length_table[:, j])
-                         for j in range(self._muscles.size)])
+        x, table = LENGTH_TABLE_RAD, self._length_table
+        if angle <= x[0]:
+            return table[0].copy()
+        if angle >= x[-1]:
+            return table[-1].copy()
+        j = int(np.searchsorted(x, angle, side="right")) - 1  # x[j] <= angle < x[j + 1]
+        if angle == x[j]:
+            return table[j].copy()
+        # np.interp's own arithmetic, for all muscles at once (the same numbers, one lookup)
+        slope = (table[j + 1] - table[j]) / (x[j + 1] - x[j])
+        return slope * (angle - x[j]) + table[j]
 
     def _set_excitation(self, targets: np.ndarray) -> None:
         p, d = self.params, self.data

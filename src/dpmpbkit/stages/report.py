@@ -75,16 +75,24 @@ def body_changes_largest(metrics_dir: Path, n: int = 3) -> str:
 
 
 def train_step_table(metrics_dir: Path) -> str:
-    """``python -m dpmpbkit bench train``: one training step in parts (metrics/bench.json's train_step)."""
+    """``python -m dpmpbkit bench train``: one training step in parts, autograd against the compiled
+    trainer (metrics/bench.json's train_step)."""
     step = json.loads((metrics_dir / "bench.json").read_text()).get("train_step")
-    if step is None:
+    if step is None or "speedup" not in next(iter(step["runs"].values())):
         return "(not measured yet: `python -m dpmpbkit bench train`)"
-    rows = [[name.replace("_", " "), f"{m['forward_ms']:.2f}", f"{m['backward_ms']:.2f}", f"{m['adamw_ms']:.2f}",
-             f"{m['step_ms']:.2f}", f"{m['gflops']:.1f}"] for name, m in step["runs"].items()]
-    return (_table(["training run", "forward [ms]", "backward [ms]", "AdamW [ms]", "one step [ms]", "GFLOP/s"], rows)
+    rows = []
+    for name, by in step["runs"].items():
+        for trainer in ("autograd", "compiled"):
+            m = by[trainer]
+            forward = f"{m['forward_ms']:.2f}" if trainer == "autograd" else "(in the backward)"
+            rows.append([name.replace("_", " "), trainer, forward, f"{m['backward_ms']:.2f}", f"{m['adamw_ms']:.2f}",
+                         f"{m['step_ms']:.2f}", f"{m['gflops']:.1f}",
+                         f"{by['speedup']:.2f} x" if trainer == "compiled" else ""])
+    return (_table(["training run", "trainer", "forward [ms]", "backward [ms]", "AdamW [ms]", "one step [ms]",
+                    "GFLOP/s", "speed-up"], rows)
             + f"\n\nBatch {step['batch']} windows of {step['sequence_length']} steps, "
             f"{step['forward_macs_per_sample_step'] / 1e3:.0f} k multiply-adds per sample and step forward; "
-            f"one thread of {cpu_of(step)}.")
+            f"one thread of {cpu_of(step)}; the two trainers in alternate blocks of the same batches.")
 
 
 def cpu_of(record: dict) -> str:
