@@ -619,6 +619,7 @@ stages:
       - metrics/seeds
       - metrics/bench.json
       - metrics/pipeline_times.json
+      - metrics/trainer_change.json
     outs:
       - outputs/notebooks/12_report.ipynb
       - docs/report.md:

@@ -63,6 +63,46 @@ def _time_parts(trainer, name: str, s_win, u_win, k_win, steps: int) -> tuple[fl
     return t1 - t0, t2 - t1, time.perf_counter() - t2
 
 
+def products_ms(step, batch: int, length: int, repeats: int = 30) -> float:
+    """Median ms of only the matrix products one plain compiled step does (forward: every layer
+    over the B x L rows, the LSTM's recurrent part per time step; backward: each weight's gradient
+    and each input's), by the same kernels on arrays of the same shapes, all in one compiled call:
+    the floor that the rest of a step (tanh, the gates, AdamW, Python) sits on."""
+    from numba import njit
+    from numba.typed import List
+
+    from .model.kernels import _accumulate
+    from .model.train_kernels import _accumulate_tn
+
+    @njit(cache=False)
+    def run(nn_a, nn_b, nn_c, tn_a, tn_b, tn_c):
+        for i in range(len(nn_a)):
+            _accumulate(nn_a[i], nn_b[i], nn_c[i])
+        for i in range(len(tn_a)):
+            _accumulate_tn(tn_a[i], tn_b[i], tn_c[i])
+
+    rng = np.random.default_rng(0)
+    rand = lambda *shape: rng.random(shape, dtype=np.float32)  # noqa: E731
+    rows = batch * length
+    nn, tn = [], []  # (x, w, y) of y += x @ w; (x, g, dw) of dw += x^T @ g
+    for w in [w for k in ("enc_w", "wih", "dec_w") for w in step.w[k]]:
+        x, g = rand(rows, w.shape[0]), rand(rows, w.shape[1])
+        nn += [(x, w, np.zeros_like(g)), (g, np.ascontiguousarray(w.T), np.zeros_like(x))]
+        tn.append((x, g, np.zeros_like(w)))
+    for w in step.w["whh"]:  # per time step: h @ W_hh forward, da @ W_hh^T backward; the gradient over all rows
+        h, da, w_t = rand(batch, w.shape[0]), rand(batch, w.shape[1]), np.ascontiguousarray(w.T)
+        nn += [(h, w, np.zeros_like(da)), (da, w_t, np.zeros_like(h))] * length
+        tn.append((rand(rows, w.shape[0]), rand(rows, w.shape[1]), np.zeros_like(w)))
+    lists = [List(t[i] for t in group) for group in (nn, tn) for i in range(3)]
+    times = []
+    for i in range(repeats + 3):
+        t0 = time.perf_counter()
+        run(*lists)
+        if i >= 3:  # the first call compiles
+            times.append(time.perf_counter() - t0)
+    return float(np.median(times) * 1e3)
+
+
 BLOCK = 25  # steps of one trainer before the other's: each runs as in training, warm, and a drift hits both
 
 
@@ -112,6 +152,13 @@ def bench_train_step(params, steps: int = 150, data=None) -> dict:
             out["runs"][run][name] = {"forward_ms": float(ms[0]), "backward_ms": float(ms[1]), "adamw_ms": float(ms[2]),
                                       "step_ms": step_ms, "gflops": float(2 * macs / (step_ms * 1e-3) / 1e9)}
         out["runs"][run]["speedup"] = out["runs"][run]["autograd"]["step_ms"] / out["runs"][run]["compiled"]["step_ms"]
+    products = products_ms(trainers["compiled"], tp.batch_size, tp.sequence_length)
+    plain = out["runs"]["plain"]
+    flop = 2 * 3 * out["forward_macs_per_sample_step"] * tp.batch_size * tp.sequence_length  # a plain step's
+    target_ms = plain["autograd"]["step_ms"] / 5
+    out["products"] = {"plain_ms": products, "gflops": flop / (products * 1e-3) / 1e9,
+                       "speedup_bound": plain["autograd"]["step_ms"] / products,
+                       "target_ms": target_ms, "target_gflops": flop / (target_ms * 1e-3) / 1e9}
     return out
 
 
@@ -128,4 +175,8 @@ def print_train_step(params) -> dict:
                   f"AdamW {m['adamw_ms']:5.2f} ms: {m['step_ms']:6.2f} ms a step ({1e3 / m['step_ms']:5.0f} steps/s, "
                   f"{m['gflops']:.1f} GFLOP/s)")
         print(f"  {run:<12} compiled / autograd: {by['speedup']:.2f} x faster")
+    q = r["products"]
+    print(f"  the matrix products alone of a plain step: {q['plain_ms']:.2f} ms ({q['gflops']:.0f} GFLOP/s); 5 x autograd "
+          f"would be {q['target_ms']:.2f} ms a step ({q['target_gflops']:.0f} GFLOP/s); products-only bound "
+          f"{q['speedup_bound']:.2f} x")
     return r

@@ -62,9 +62,10 @@ def pipeline(params_dict, tmp_path_factory):
     """A copy of the project with small params, reproduced as `make repro` does (tools/repro.py: each
     stage its own dvc process, two at a time, then `dvc repro`)."""
     work = tmp_path_factory.mktemp("pipeline")
-    # and what the report stage reads that no stage writes (the claims over seeds, timings)
+    # and what the report stage reads that no stage writes (the claims over seeds, timings, the trainer's change)
     for name in ("dvc.yaml", "notebooks", "src", "tools", "docs/report.template.md", "metrics/claims.md",
-                 "metrics/seeds", "metrics/bench.json", "metrics/pipeline_times.json"):
+                 "metrics/seeds", "metrics/bench.json", "metrics/pipeline_times.json",
+                 "metrics/trainer_change.json"):
         src = ROOT / name
         dst = work / name
         dst.parent.mkdir(parents=True, exist_ok=True)

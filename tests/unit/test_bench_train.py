@@ -27,3 +27,5 @@ def test_each_part_of_a_step_is_timed_for_both_trainers_and_both_kinds_of_run():
             assert all(x > 0 for x in parts[1:]) and m["step_ms"] > 0 and m["gflops"] > 0
             assert (parts[0] > 0) == (trainer == "autograd")  # compiled: forward and backward are one call
         assert by["speedup"] == by["autograd"]["step_ms"] / by["compiled"]["step_ms"]
+    q = r["products"]
+    assert q["plain_ms"] > 0 and q["speedup_bound"] == r["runs"]["plain"]["autograd"]["step_ms"] / q["plain_ms"]
