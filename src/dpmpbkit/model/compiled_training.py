@@ -102,7 +102,7 @@ def _loss_and_gradient(s_win, u_win, p_win, steps, enc_w, enc_b, wih, whh, bih, 
         c = np.empty((n_layers, n_win, hidden), dtype=dtype)
         for layer in range(n_layers):
             h[layer] = lstm_prev[layer, start * n_win:(start + 1) * n_win]
-            c[layer] = gates[layer, 4, start * n_win:(start + 1) * n_win]
+            c[layer] = gates[layer, 4, start]
         x_ol = np.zeros((steps * n_win, n_input), dtype=dtype)
         for k in range(steps):
             x_k = x_ol[k * n_win:(k + 1) * n_win]
@@ -259,16 +259,20 @@ class CompiledStep:
         self.count = 0
         self._caches: dict[int, tuple] = {}
 
-    def _cache(self, n_rows: int) -> tuple:
-        if n_rows not in self._caches:
+    def _cache(self, n_win: int, n_steps: int) -> tuple:
+        """The forward pass's caches for ``n_steps`` time steps of ``n_win`` windows (time-major rows)."""
+        key = (n_win, n_steps)
+        if key not in self._caches:
+            n_rows = n_win * n_steps
             z = lambda *shape: np.zeros(shape, dtype=self.dtype)  # noqa: E731
             w = self.w
             hid = w["whh"][0].shape[0]
-            self._caches[n_rows] = (tuple(z(n_rows, a.shape[1]) for a in w["enc_w"]), z(len(w["wih"]), 6, n_rows, hid),
+            self._caches[key] = (tuple(z(n_rows, a.shape[1]) for a in w["enc_w"]),
+                                    z(len(w["wih"]), 6, n_steps, n_win, hid),
                                     z(len(w["wih"]), n_rows, hid), z(len(w["wih"]), n_rows, hid),
                                     tuple(z(n_rows, a.shape[1]) for a in w["dec_w"][:-1]),
                                     z(n_rows, w["dec_w"][-1].shape[1]))
-        return self._caches[n_rows]
+        return self._caches[key]
 
     def _weights(self) -> tuple:
         w = self.w
@@ -285,7 +289,7 @@ class CompiledStep:
             np.ascontiguousarray(s_win, self.dtype), np.ascontiguousarray(u_win, self.dtype),
             np.ascontiguousarray(p_win, self.dtype), steps, *self._weights(),
             self.t["enc_w"], self.t["wih"], self.t["whh"], self.t["dec_w"],
-            self._cache(length * n_win), self._cache(max(steps, 1) * n_win),
+            self._cache(n_win, length), self._cache(n_win, max(steps, 1)),
             g["enc_w"], g["enc_b"], g["wih"], g["whh"], g["bih"], g["bhh"], g["dec_w"], g["dec_b"])
         return loss, self._g_p
 
@@ -317,4 +321,4 @@ class CompiledStep:
         n_win, length = s_win.shape[0], s_win.shape[1] - 1
         return float(_holdout_loss(np.ascontiguousarray(s_win, self.dtype), np.ascontiguousarray(u_win, self.dtype),
                                      np.ascontiguousarray(self.pb[state_of_window], self.dtype), *self._weights(),
-                                     *self._cache(length * n_win)))
+                                     *self._cache(n_win, length)))

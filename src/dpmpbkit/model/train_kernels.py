@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .kernels import _accumulate, _dense, _sigmoid, _tanh
+from .kernels import _accumulate, _dense, _lstm_gates
 
 _OPTS = dict(cache=True, fastmath=True, error_model="numpy")
 
@@ -76,40 +76,14 @@ def _times_tanh_derivative(g, act):
 
 
 @njit(**_OPTS)
-def _lstm_rows(a, c, h, gates, layer, row0):
-    """LSTM cell forward for B rows from pre-activations a (B, 4H): update c and h (B, H) in
-    place and keep (i, f, g, o, c_prev, tanh c) in gates[layer, :, row0 + r]."""
-    hidden = c.shape[1]
-    for r in range(a.shape[0]):
-        q = row0 + r
-        for j in range(hidden):
-            gi = _sigmoid(a[r, j])
-            gf = _sigmoid(a[r, hidden + j])
-            gg = _tanh(a[r, 2 * hidden + j])
-            go = _sigmoid(a[r, 3 * hidden + j])
-            c_prev = c[r, j]
-            c_new = gf * c_prev + gi * gg
-            tc = _tanh(c_new)
-            gates[layer, 0, q, j] = gi
-            gates[layer, 1, q, j] = gf
-            gates[layer, 2, q, j] = gg
-            gates[layer, 3, q, j] = go
-            gates[layer, 4, q, j] = c_prev
-            gates[layer, 5, q, j] = tc
-            c[r, j] = c_new
-            h[r, j] = go * tc
-
-
-@njit(**_OPTS)
-def _back_lstm_rows(dh, dc, gates, layer, row0, da):
-    """LSTM cell backward for B rows from row ``row0``: from dL/dh, dL/dc (B, H) after the step,
+def _back_lstm_rows(dh, dc, gates, layer, k, da):
+    """LSTM cell backward of time step ``k``'s B rows: from dL/dh, dL/dc (B, H) after the step,
     fill da (B, 4H) = dL/d(pre-activations) and leave dL/dc_prev in dc."""
     hidden = dh.shape[1]
     for r in range(dh.shape[0]):
-        q = row0 + r
         for j in range(hidden):
-            gi, gf, gg = gates[layer, 0, q, j], gates[layer, 1, q, j], gates[layer, 2, q, j]
-            go, c_prev, tc = gates[layer, 3, q, j], gates[layer, 4, q, j], gates[layer, 5, q, j]
+            gi, gf, gg = gates[layer, 0, k, r, j], gates[layer, 1, k, r, j], gates[layer, 2, k, r, j]
+            go, c_prev, tc = gates[layer, 3, k, r, j], gates[layer, 4, k, r, j], gates[layer, 5, k, r, j]
             dcj = dh[r, j] * go * (1.0 - tc * tc) + dc[r, j]
             da[r, j] = dcj * gg * gi * (1.0 - gi)
             da[r, hidden + j] = dcj * c_prev * gf * (1.0 - gf)
@@ -147,7 +121,11 @@ def _forward(x0, row0, n_rows, batch, h0, c0, enc_w, enc_b, wih, whh, bih, bhh, 
             prev[q:q + batch] = h
             a_t = a[t * batch:(t + 1) * batch]
             _accumulate(h, whh[layer], a_t)
-            _lstm_rows(a_t, c, h, gates, layer, q)
+            k = q // batch  # the time step's index in the cache
+            _lstm_gates(a_t, c, gates[layer], k, hidden)
+            for r in range(batch):
+                for j in range(hidden):
+                    h[r, j] = gates[layer, 3, k, r, j] * gates[layer, 5, k, r, j]
             out[q:q + batch] = h
         h_end[layer] = h
         c_end[layer] = c
@@ -195,7 +173,7 @@ def _backward(g_pred, x0, row0, n_rows, batch, dh_end, dc_end, inject_t, dh_inje
                 dc += dc_inject[layer]
             dh += g[t * batch:(t + 1) * batch]
             da = da_all[t * batch:(t + 1) * batch]
-            _back_lstm_rows(dh, dc, gates, layer, row0 + t * batch, da)
+            _back_lstm_rows(dh, dc, gates, layer, row0 // batch + t, da)
             dh[:] = 0
             _accumulate(da, whh_t[layer], dh)
         dh0[layer] = dh
