@@ -1,10 +1,10 @@
 #!/usr/bin/env python3
 """Runs one pipeline notebook: tools/run_notebook.py SOURCE EXECUTED [-p NAME VALUE ...]
 
-papermill executes SOURCE into EXECUTED in the project's kernel; nbstripout then removes
-what changes from run to run though the results do not (papermill's and Jupyter's
-timestamps and durations, the kernel's random cell ids), keeping every output, so the
-executed notebook is byte-identical whenever its results are.
+papermill executes SOURCE into EXECUTED in the project's kernel (papermill's own command line,
+run in this process); nbstripout then removes what changes from run to run though the results
+do not (papermill's and Jupyter's timestamps and durations, the kernel's random cell ids),
+keeping every output, so the executed notebook is byte-identical whenever its results are.
 
 * The working copy's own code: the kernel imports ``dpmpbkit`` from ``./src`` of the working
   copy the stage runs in (DVC runs the command there), not from the folder the shared venv's
@@ -12,7 +12,10 @@ executed notebook is byte-identical whenever its results are.
   (``DPMPBKIT_SOURCE``), so a copy of the project (a DVC queue workspace, a sweep's copy)
   never runs another copy's code.
 * The stage dies with DVC: when the DVC process above it (or the process that started this
-  one) goes away, papermill and its kernel are stopped and this exits 143.
+  one) goes away, or on SIGTERM, the kernel is stopped and this exits 143.
+* Start-up is most of a small stage's time: papermill and nbstripout run in this process
+  (one Python, one import of nbformat, not three), and jsonschema's optional "iri" format
+  check is not imported (below).
 * Nothing left behind: papermill's kernel connection files and every temporary file of the
   stage go into a private temporary folder, removed at the end.
 * Kernels launched at the same moment (two stages in parallel) can race for the same TCP
@@ -30,7 +33,14 @@ import sys
 import tempfile
 import threading
 import time
+import traceback
 from pathlib import Path
+
+# jsonschema (under nbformat, which papermill and nbstripout read notebooks with) imports
+# rfc3987_syntax, when it is installed, for its "iri" format check, and that builds a Lark
+# grammar at import: 1.7 s of every stage. No notebook schema uses the format; jsonschema
+# skips the check when the import fails, which None in sys.modules makes it do.
+sys.modules.setdefault("rfc3987_syntax", None)
 
 RETRY_ON = ("Kernel didn't respond in", "Kernel died before replying to kernel_info")
 STRIP_KEYS = ("metadata.papermill.start_time metadata.papermill.end_time metadata.papermill.duration "
@@ -76,25 +86,6 @@ def _alive(pid: int, started: str | None) -> bool:
     return stat is not None and stat[1] == started
 
 
-def _stop(proc: subprocess.Popen) -> None:
-    """Papermill and its kernel (in its own session, so signalled by pid) stopped."""
-    kernels = [pid for pid in _descendants(proc.pid)]
-    for pid in [proc.pid, *kernels]:
-        try:
-            os.kill(pid, signal.SIGTERM)
-        except ProcessLookupError:
-            pass
-    try:
-        proc.wait(timeout=5)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-    for pid in kernels:
-        try:
-            os.kill(pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-
-
 def _descendants(root: int) -> list[int]:
     children: dict[int, list[int]] = {}
     for entry in Path("/proc").glob("[0-9]*") if Path("/proc").is_dir() else []:
@@ -109,94 +100,110 @@ def _descendants(root: int) -> list[int]:
     return out
 
 
-def _die_with_parent() -> None:
-    """In the child (Linux): SIGTERM when this runner dies, however it dies (PR_SET_PDEATHSIG)."""
-    try:
-        import ctypes
+def stop_kernels() -> None:
+    """Every process this runner started (the kernel, in its own session: signalled by pid)."""
+    for pid in _descendants(os.getpid()):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
 
-        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)
-    except (OSError, AttributeError):
-        pass
+
+PRIVATE_TMP: list[str] = []  # the stage's private temporary folder, removed however the stage ends
 
 
-RUNNING: list[subprocess.Popen] = []  # papermill, while it runs (stopped on SIGTERM)
+def _end(status: int, message: str | None = None) -> None:
+    """Stop the kernel, remove the private temporary folder and exit now with ``status``."""
+    stop_kernels()
+    if message:
+        print(message, file=sys.stderr, flush=True)
+    for folder in PRIVATE_TMP:
+        shutil.rmtree(folder, ignore_errors=True)
+    os._exit(status)
 
 
 def _terminated(signum, frame):
-    for proc in RUNNING:
-        _stop(proc)
-    raise SystemExit(143)
+    _end(143)
 
 
-def run_papermill(args: list[str], env: dict, ancestors) -> tuple[int, str]:
-    """papermill with ``args``, its stderr shown as it comes and returned; stopped (status
-    143) as soon as a watched ancestor is gone."""
-    proc = subprocess.Popen(["papermill", *args], env=env, stderr=subprocess.PIPE, text=True, errors="replace",
-                            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
-    RUNNING[:] = [proc]
-    lost = threading.Event()
-
-    def watch():
-        while proc.poll() is None:
-            if not all(_alive(pid, started) for pid, started in ancestors):
-                lost.set()
-                _stop(proc)
-                return
-            time.sleep(0.5)
-
-    threading.Thread(target=watch, daemon=True).start()
-    tail = []
-    for line in proc.stderr:
-        sys.stderr.write(line)
-        tail = (tail + [line])[-200:]
-    proc.wait()
-    RUNNING.clear()
-    if lost.is_set():
-        print("run_notebook.py: the DVC process that ran this stage is gone; stopped papermill and its kernel",
-              file=sys.stderr)
-        return 143, "".join(tail)
-    return proc.returncode, "".join(tail)
+def watch(ancestors) -> None:
+    """In a thread: end the stage (status 143) as soon as a watched ancestor is gone."""
+    while True:
+        if not all(_alive(pid, started) for pid, started in ancestors):
+            _end(143, "run_notebook.py: the DVC process that ran this stage is gone; stopped papermill and its kernel")
+        time.sleep(0.5)
 
 
-def main(argv: list[str]) -> int:
+def run_papermill(args: list[str]) -> tuple[int, str]:
+    """papermill's own command line with ``args``, in this process: (exit status, the error's
+    text, empty on success). A failed cell prints papermill's traceback, status 1."""
+    import nbclient.exceptions
+    from papermill.cli import papermill as papermill_cli
+
+    try:
+        papermill_cli.main(args=args, prog_name="papermill", standalone_mode=False)
+    except SystemExit as exc:  # papermill's own exits (138: the kernel died)
+        return (exc.code if isinstance(exc.code, int) else 1), ""
+    except nbclient.exceptions.DeadKernelError:
+        traceback.print_exc()
+        return 138, "dead kernel"
+    except Exception as exc:  # noqa: BLE001 (a failed cell, a kernel that never answered: papermill's exit 1)
+        traceback.print_exc()
+        return 1, f"{type(exc).__name__}: {exc}"
+    return 0, ""
+
+
+def strip(executed_nb: str) -> None:
+    """What changes from run to run though the results do not, removed (nbstripout --keep-output
+    --keep-count --extra-keys STRIP_KEYS)."""
+    import nbformat
+    from nbstripout import strip_output
+
+    nb = nbformat.read(executed_nb, as_version=nbformat.NO_CONVERT)
+    nbformat.write(strip_output(nb, keep_output=True, keep_count=True, keep_id=False, extra_keys=STRIP_KEYS.split()),
+                   executed_nb)
+
+
+def main(argv: list[str], execute=run_papermill) -> int:
     if len(argv) < 2:
         print("usage: tools/run_notebook.py SOURCE EXECUTED [-p NAME VALUE ...]", file=sys.stderr)
         return 2
     source_nb, executed_nb, *rest = argv
-    signal.signal(signal.SIGTERM, _terminated)
-    ancestors = watched_ancestors()
     source = Path.cwd().resolve() / "src"
     if not (source / "dpmpbkit" / "__init__.py").exists():
         print(f"run_notebook.py: {source}/dpmpbkit does not exist: run the stage from the project's root",
               file=sys.stderr)
         return 2
     private_tmp = tempfile.mkdtemp(prefix="dpmpbkit-stage-")
+    PRIVATE_TMP[:] = [private_tmp]
+    signal.signal(signal.SIGTERM, _terminated)
+    threading.Thread(target=watch, args=(watched_ancestors(),), daemon=True).start()
     env = dict(os.environ, DPMPBKIT_SOURCE=str(source), TMPDIR=private_tmp,
                PYTHONPATH=os.pathsep.join([str(source), *filter(None, [os.environ.get("PYTHONPATH")])]))
-    where = subprocess.run(["python", "-c", "import dpmpbkit; print(dpmpbkit.__file__)"], env=env,
-                           capture_output=True, text=True)
-    if where.returncode != 0:  # the package's own check (DPMPBKIT_SOURCE), or no dpmpbkit at all
-        shutil.rmtree(private_tmp, ignore_errors=True)
-        last = (where.stderr.strip().splitlines() or ["no output"])[-1]
-        print(f"run_notebook.py: the stage's Python cannot import this working copy's dpmpbkit ({last})",
-              file=sys.stderr)
-        return 2
-    Path(executed_nb).parent.mkdir(parents=True, exist_ok=True)
-    args = ["--kernel", "dpmpbkit", "--log-level", "WARNING", "--cwd", ".", source_nb, executed_nb, *rest]
     try:
+        where = subprocess.run(["python", "-c", "import dpmpbkit; print(dpmpbkit.__file__)"], env=env,
+                               capture_output=True, text=True)
+        if where.returncode != 0:  # the package's own check (DPMPBKIT_SOURCE), or no dpmpbkit at all
+            last = (where.stderr.strip().splitlines() or ["no output"])[-1]
+            print(f"run_notebook.py: the stage's Python cannot import this working copy's dpmpbkit ({last})",
+                  file=sys.stderr)
+            return 2
+        os.environ.update(env)  # for the kernel papermill starts from this process
+        tempfile.tempdir = private_tmp
+        Path(executed_nb).parent.mkdir(parents=True, exist_ok=True)
+        args = ["--kernel", "dpmpbkit", "--log-level", "WARNING", "--cwd", ".", source_nb, executed_nb, *rest]
         for attempt in (1, 2, 3):
-            status, log = run_papermill(args, env, ancestors)
-            if status == 0 or status == 143:
+            status, error = execute(args)
+            if status == 0:
                 break
-            if attempt < 3 and any(text in log for text in RETRY_ON):
+            if attempt < 3 and any(text in error for text in RETRY_ON):
+                stop_kernels()
                 print(f"run_notebook.py: the kernel did not start (attempt {attempt} of 3); starting it again",
                       file=sys.stderr)
                 continue
             return status
-        if status:
-            return status
-        return subprocess.run(["nbstripout", "--keep-output", "--keep-count", "--extra-keys", STRIP_KEYS,
-                               executed_nb], env=env).returncode
+        strip(executed_nb)
+        return 0
     finally:
         shutil.rmtree(private_tmp, ignore_errors=True)
 

@@ -69,8 +69,8 @@ def pipeline(params_dict, tmp_path_factory):
         src = ROOT / name
         dst = work / name
         dst.parent.mkdir(parents=True, exist_ok=True)
-        if src.is_dir():
-            shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+        if src.is_dir():  # with __pycache__: numba's disk cache of the kernels (keyed by the sources' mtimes)
+            shutil.copytree(src, dst, ignore=shutil.ignore_patterns("*.egg-info"))
         else:
             shutil.copy(src, dst)
     (work / "params.yaml").write_text(yaml.safe_dump(small_params(params_dict)))

@@ -15,11 +15,24 @@ import pytest
 from conftest import ROOT
 
 RUNNER = ROOT / "tools" / "run_notebook.py"
-FAKE_PAPERMILL = """#!/usr/bin/env bash
-# fails with $MSG the first $FAILS calls (counted in $COUNTER), then writes the executed notebook ($8)
-n=$(cat "$COUNTER" 2>/dev/null || echo 0); echo $((n + 1)) > "$COUNTER"
-if [[ $n -lt $FAILS ]]; then echo "RuntimeError: $MSG" >&2; exit 1; fi
-echo '{"cells": [], "metadata": {}, "nbformat": 4, "nbformat_minor": 5}' > "$8"
+# runs the runner with papermill replaced: it fails with $MSG the first $FAILS times, then writes the notebook
+FAKE_PAPERMILL = f"""
+import os, sys
+import nbformat
+sys.path.insert(0, {str(RUNNER.parent)!r})
+import run_notebook
+calls = []
+
+def papermill(args):
+    calls.append(args)
+    if len(calls) <= int(os.environ["FAILS"]):
+        return 1, "RuntimeError: " + os.environ["MSG"]
+    nbformat.write(nbformat.v4.new_notebook(), sys.argv[2])
+    return 0, ""
+
+status = run_notebook.main(sys.argv[1:], execute=papermill)
+open("calls", "w").write(str(len(calls)))
+sys.exit(status)
 """
 
 
@@ -45,14 +58,10 @@ def notebook(path: Path, code: str) -> Path:
     (1, "PapermillExecutionError: cell 3 raised", 1, 1),  # a cell that failed: not run again
 ])
 def test_a_kernel_that_never_answered_is_started_again(tmp_path, fails, message, code, calls):
-    bin_dir = tmp_path / "bin"
-    bin_dir.mkdir()
-    (bin_dir / "papermill").write_text(FAKE_PAPERMILL)
-    (bin_dir / "papermill").chmod(0o755)
     (tmp_path / "src").symlink_to(ROOT / "src")
-    env = dict(os.environ, PATH=f"{bin_dir}:{Path(sys.executable).parent}:{os.environ['PATH']}",
-               COUNTER=str(tmp_path / "calls"), FAILS=str(fails), MSG=message)
-    out = subprocess.run([sys.executable, str(RUNNER), "in.ipynb", str(tmp_path / "out.ipynb"), "-p", "seed", "0"],
+    (tmp_path / "fake.py").write_text(FAKE_PAPERMILL)
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}", FAILS=str(fails), MSG=message)
+    out = subprocess.run([sys.executable, "fake.py", "in.ipynb", str(tmp_path / "out.ipynb"), "-p", "seed", "0"],
                          cwd=tmp_path, env=env, capture_output=True, text=True)
     assert out.returncode == code, out.stderr
     assert int((tmp_path / "calls").read_text()) == calls
