@@ -16,7 +16,8 @@ ensemble's control step and one online update of its members.
 (:mod:`dpmpbkit.bench_kernels`).
 ``train``: one training step in parts (forward, backward, AdamW; :mod:`dpmpbkit.bench_train`)
 and the wall time of training one DPMPB at the default params.
-Everything runs on one thread.
+Everything runs on one thread, but ``sweep``: one small sweep (:mod:`dpmpbkit.sweep`) with the
+local executor and with a local Ray on the same cores (Ray's overhead), into ``metrics/bench.json``.
 """
 
 from __future__ import annotations
@@ -298,7 +299,7 @@ def main(parts: list[str] | None = None) -> int:
 
             old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
             write_json("metrics/bench.json", {**{k: r[k] for k in BENCH_JSON_KEYS}, "cpu": cpu_model(),
-                                              **{k: old[k] for k in ("rates", "train_step") if k in old}})
+                                              **{k: old[k] for k in ("rates", "train_step", "sweep") if k in old}})
         elif part == "ensemble":
             r = bench_ensemble(params)
             print(f"E9's ours design, one thread: {r['members']} models, {r['control_epochs']} control rounds per step, "
@@ -321,8 +322,13 @@ def main(parts: list[str] | None = None) -> int:
             write_json("metrics/bench.json", {**old, "train_step": {**step, "cpu": cpu_model()}})
             r = bench_train(params)
             print(f"  training one DPMPB      {r['train_s']:8.1f} s ({r['epochs']} epochs, proposed data)")
+        elif part == "sweep":
+            from .bench_sweep import print_sweep
+
+            print_sweep(params)
         else:
-            print(f"unknown benchmark part {part!r}; known: sim, control, ensemble, kernels, train", file=sys.stderr)
+            print(f"unknown benchmark part {part!r}; known: sim, control, ensemble, kernels, train, sweep",
+                  file=sys.stderr)
             return 2
     return 0
 

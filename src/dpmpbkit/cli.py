@@ -251,6 +251,20 @@ def _cmd_claims(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from .sweep import SweepFailed, sweep
+
+    try:
+        manifest = sweep(args.name, args.settings, args.seeds, stages=args.stages, report=args.report,
+                         executor=args.executor, jobs=args.jobs, address=args.address)
+    except SweepFailed as exc:  # not bad input: status 1, the failed tasks named (their logs printed above)
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"metrics/ablations/{args.name}/: {len(manifest['variants'])} variant(s), "
+          f"{sum(len(s) for s in manifest['variants'].values())} task(s) in place")
+    return 0
+
+
 def _cmd_verify(args) -> int:
     from .verify import render, verify
 
@@ -298,7 +312,8 @@ def _cmd_compile(args) -> int:
 
 COMMANDS = {"check-params": _cmd_check_params, "collect": _cmd_collect, "train": _cmd_train, "push": _cmd_push,
             "render": _cmd_render, "export-mjcf": _cmd_export_mjcf,
-            "claims": _cmd_claims, "verify": _cmd_verify, "bench": _cmd_bench, "compile": _cmd_compile}
+            "claims": _cmd_claims, "sweep": _cmd_sweep, "verify": _cmd_verify, "bench": _cmd_bench,
+            "compile": _cmd_compile}
 
 
 def _terminate(signum, frame):

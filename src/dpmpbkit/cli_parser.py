@@ -209,6 +209,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workspace", action="store_true", help="only print the table of the workspace's metrics (one seed)")
     params_option(p)
 
+    p = command("sweep", "an ablation: the pipeline (or some stages) per variant of params x seed, each in its own "
+                "working copy, on this machine or a Ray cluster; metric files into metrics/ablations/NAME/",
+                "python -m dpmpbkit sweep epochs -S control.n_epoch=2,4 --seeds 0 1 2 --stages push "
+                "--report control/proposed/e_z_mean\n"
+                "  python -m dpmpbkit sweep epochs -S control.n_epoch=2,4 --seeds 0 1 2 --stages push "
+                "--executor ray --address auto",
+                description="Each variant (one value of every -S key) x seed runs `dvc repro` of --stages (and "
+                "what they need; every stage without) in its own copy of the project under "
+                ".dvc/tmp/sweeps/NAME/. The metric files of the stages it ran land in "
+                "metrics/ablations/NAME/<variant>/seed-<n>/ with manifest.json (the command, the variants, the "
+                "report's values). A task whose code, params and seed did not change is not run again; a task "
+                "that fails is named with its log, the others' files are kept (exit 1).")
+    p.add_argument("name", help="the sweep's name: its folder under metrics/ablations/")
+    p.add_argument("-S", "--set", dest="settings", action="append", default=[], metavar="KEY=V1,V2",
+                   help="a params.yaml key (dotted) and its values, read as YAML; repeat for more keys")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="the seeds of every variant")
+    p.add_argument("--stages", nargs="+", metavar="STAGE", help="run only these stages (and what they need)")
+    p.add_argument("--report", nargs="+", metavar="REF", default=[],
+                   help="the values the report's ablation table shows, as references into a seed's metric "
+                   "files (e.g. control/proposed/e_z_mean)")
+    p.add_argument("--executor", choices=["local", "ray"], default="local",
+                   help="local: --jobs tasks at a time here; ray: Ray tasks (a local Ray, or --address)")
+    p.add_argument("--jobs", type=int, default=2, help="tasks at a time (local), CPUs of a local Ray")
+    p.add_argument("--address", help="with --executor ray: a running cluster's address (e.g. auto)")
+
     from .verify import CROSS_MACHINE_RTOL, SPREAD_RTOL
 
     p = command("verify", "compare this work tree's metrics and figures with the committed ones",
@@ -224,10 +249,11 @@ def build_parser() -> argparse.ArgumentParser:
     params_option(p)
 
     p = command("bench", "benchmarks that print figures: sim (physics), control (the balance controller against "
-                "the paper-style loop), ensemble (E9's ours: its models' ensemble), kernels, train",
+                "the paper-style loop), ensemble (E9's ours: its models' ensemble), kernels, train, sweep (the "
+                "local executor against a local Ray)",
                 "python -m dpmpbkit bench control\n"
                 "  python -m dpmpbkit bench control --rate 100   # E10: at 100 Hz, both horizons")
-    p.add_argument("parts", nargs="*", default=["sim"], choices=["sim", "control", "ensemble", "kernels", "train"],
+    p.add_argument("parts", nargs="*", default=["sim"], choices=["sim", "control", "ensemble", "kernels", "train", "sweep"],
                    help="what to measure")
     p.add_argument("--rate", type=finite, nargs="+", metavar="HZ",
                    help="with control: E10's control rates to measure (control_rate.periods_s, e.g. 5 15 50 100)")

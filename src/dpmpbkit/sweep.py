@@ -1,0 +1,350 @@
+"""Sweeps: the pipeline once per variant of params and seed, each in its own working copy.
+
+``python -m dpmpbkit sweep NAME -S key=v1,v2 [-S key=...] --seeds 0 1 2 [--stages S ...]
+[--report REF ...] [--executor local|ray] [--address ADDR] [--jobs N]``
+
+A variant takes one value of every ``-S`` key (the variants are their product); each variant
+× seed is a task. A task copies the project (what git tracks, and what it would track) into
+``.dvc/tmp/sweeps/NAME/<variant>/seed-<n>/``, writes the variant's values and the seed into
+that copy's params.yaml, checks it (``check-params``) and runs ``dvc repro`` there: the named
+stages and what they need, or every stage. The copy runs its own code (tools/run_notebook.py
+puts its ``src`` first). The metric files of the stages it ran come back as text and land in
+``metrics/ablations/NAME/<variant>/seed-<n>/`` (committed) only when the task succeeded, each
+seed's folder written whole or not at all, with ``manifest.json``: the command, each variant's
+seeds, the values the report shows and each task's key. A task whose key (the code, the
+params, the variant, the seed, the stages) is the manifest's is not run again.
+
+Executors: ``local`` runs ``--jobs`` tasks at a time here; ``ray``, each task a Ray task on a
+local Ray (``--jobs`` CPUs) or a cluster (``--address``; every node with the project at the same
+path on a shared filesystem, and the same venv). A task that fails (a bad param, a failing stage,
+a lost worker) is named with the end of its log; every other task's files are kept.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from .io import write_json
+
+ABLATIONS = Path("metrics/ablations")
+WORK = Path(".dvc/tmp/sweeps")
+EXECUTORS = ("local", "ray")
+# What a task's key hashes: the code and the pipeline (not the results git also keeps).
+KEYED = ("src/", "notebooks/", "tools/", "dvc.yaml", "params.yaml", "environment.txt", "docs/report.template.md")
+LOG_TAIL = 3000
+
+
+class SweepFailed(RuntimeError):
+    """Some of a sweep's tasks failed (named, with their logs); the others' files are in place."""
+
+
+@dataclass(frozen=True)
+class Task:
+    """One variant × seed of a sweep."""
+
+    variant: str  # its name: "key=value" of each -S key, joined by ","
+    values: tuple[tuple[str, object], ...]  # (dotted params key, value)
+    seed: int
+
+    @property
+    def name(self) -> str:
+        return f"{self.variant}/seed-{self.seed}"
+
+
+def parse_settings(settings: list[str]) -> list[tuple[str, list]]:
+    """``-S key=v1,v2`` options as (dotted key, values), each value read as YAML (``3`` an int,
+    ``true`` a bool, ``[1, 2]`` a list)."""
+    out = []
+    for setting in settings:
+        key, sep, values = setting.partition("=")
+        if not sep or not key or not values:
+            raise ValueError(f"-S {setting}: expected key=value[,value...], e.g. -S control.n_epoch=2,4")
+        if key == "seed":
+            raise ValueError("-S seed=...: seeds are --seeds")
+        out.append((key, [yaml.safe_load(v) for v in _split_values(values)]))
+    keys = [k for k, _ in out]
+    if len(set(keys)) != len(keys):
+        raise ValueError(f"-S: a key given twice ({', '.join(sorted({k for k in keys if keys.count(k) > 1}))})")
+    return out
+
+
+def _split_values(text: str) -> list[str]:
+    """``1,2`` -> ["1", "2"]; a comma inside brackets stays (``[1, 2],[3, 4]``: two values)."""
+    parts, depth, current = [], 0, ""
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        if ch == "," and depth == 0:
+            parts.append(current)
+            current = ""
+        else:
+            current += ch
+    return [*parts, current]
+
+
+def _shown(value) -> str:
+    return value if isinstance(value, str) else json.dumps(value, separators=(",", ":"))
+
+
+def tasks_of(settings: list[tuple[str, list]], seeds: list[int]) -> list[Task]:
+    """Every variant (the product of the settings' values) × seed."""
+    keys = [k for k, _ in settings]
+    out = []
+    for combo in itertools.product(*[values for _, values in settings]):
+        values = tuple(zip(keys, combo))
+        variant = ",".join(f"{k}={_shown(v)}" for k, v in values) or "base"
+        out.extend(Task(variant.replace("/", "_"), values, seed) for seed in seeds)
+    return out
+
+
+def set_param(params: dict, dotted: str, value) -> None:
+    """params[a][b][c] = value for ``a.b.c``; a key params.yaml lacks is an error."""
+    *path, last = dotted.split(".")
+    node = params
+    for i, key in enumerate(path):
+        if not isinstance(node, dict) or key not in node:
+            raise ValueError(f"-S {dotted}: params.yaml has no {'.'.join(path[:i + 1])}")
+        node = node[key]
+    if not isinstance(node, dict) or last not in node:
+        raise ValueError(f"-S {dotted}: params.yaml has no {dotted}")
+    node[last] = value
+
+
+def project_files(root: Path) -> list[str]:
+    """The project's files: what git tracks and what it would track (not what it ignores)."""
+    out = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=root, capture_output=True)
+    if out.returncode != 0:
+        raise RuntimeError(f"{root} is not a git repository: a sweep copies the files git tracks or would track")
+    out = out.stdout.decode()
+    return sorted(f for f in out.split("\0") if f and (root / f).is_file())
+
+
+def code_key(root: Path, files: list[str], task: Task, stages: list[str] | None) -> str:
+    """What a task's results depend on, hashed: the KEYED files' bytes, the variant, the seed, the stages."""
+    h = hashlib.sha256()
+    for f in files:
+        if f.startswith(KEYED):
+            h.update(f.encode() + b"\0" + (root / f).read_bytes() + b"\0")
+    h.update(json.dumps([task.values, task.seed, stages or []], sort_keys=True, default=str).encode())
+    return h.hexdigest()
+
+
+def prepare_copy(root: Path, files: list[str], copy: Path, task: Task) -> None:
+    """``copy`` holds the project's files with the task's params, as a git + DVC repository of its
+    own. A copy made before gets only the code and pipeline (KEYED): its own dvc.lock and outputs
+    stay, so DVC runs again only what changed."""
+    fresh = not copy.exists()
+    copy.mkdir(parents=True, exist_ok=True)
+    for f in files:
+        if not fresh and not f.startswith(KEYED):
+            continue
+        dst = copy / f
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        if not dst.exists() or dst.read_bytes() != (root / f).read_bytes():
+            shutil.copy2(root / f, dst)
+    for cached in root.glob("src/**/__pycache__/*.nb[ic]"):  # numba's compiled kernels, keyed by the sources' mtimes
+        dst = copy / cached.relative_to(root)
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(cached, dst)
+    params = yaml.safe_load((root / "params.yaml").read_text())
+    params["seed"] = task.seed
+    for key, value in task.values:
+        set_param(params, key, value)
+    (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    if not (copy / ".git").exists():
+        subprocess.run(["git", "init", "-q"], cwd=copy, check=True)
+
+
+def _ancestors(copy: Path, stages: list[str] | None, env: dict) -> list[str]:
+    """The stages ``dvc repro STAGES`` runs (each named stage and every stage it needs), every stage without."""
+    listed = subprocess.run([sys.executable, "-m", "dvc", "stage", "list", "--name-only"], cwd=copy, env=env,
+                            capture_output=True, text=True, check=True).stdout.split()
+    if not stages:
+        return listed
+    found = set()
+    for stage in stages:
+        dot = subprocess.run([sys.executable, "-m", "dvc", "dag", "--dot", stage], cwd=copy, env=env,
+                             capture_output=True, text=True, check=True).stdout
+        found |= set(re.findall(r'"([^"]+)"', dot))
+    return sorted(found)
+
+
+def metric_files(copy: Path, stages: list[str]) -> dict[str, str]:
+    """The metric files (json under metrics/) that ``stages`` write, by path under metrics/, as text."""
+    lock = yaml.safe_load((copy / "dvc.lock").read_text())["stages"]
+    out = {}
+    for stage in stages:
+        for entry in lock.get(stage, {}).get("outs", []):
+            path = Path(entry["path"])
+            if path.parts[:1] == ("metrics",) and path.suffix == ".json":
+                out[str(path.relative_to("metrics"))] = (copy / path).read_text()
+    return out
+
+
+def run_task(root: str, work: str, task: Task, stages: list[str] | None, files: list[str]) -> dict:
+    """One task in its working copy under ``work``: {"ok", "log", "metrics"}. Never raises for a
+    failing pipeline (the log says why); the working copy stays for a look and for the next run."""
+    root_path = Path(root)
+    copy = Path(work) / task.variant / f"seed-{task.seed}"
+    source = str((copy / "src").resolve())  # the copy's own code, for check-params as for every stage
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}",
+               PYTHONPATH=source, DPMPBKIT_SOURCE=source)
+    log: list[str] = []
+
+    def step(cmd: list[str]) -> bool:
+        out = subprocess.run(cmd, cwd=copy, env=env, capture_output=True, text=True)
+        log.append(f"$ {' '.join(cmd)}\n{out.stdout}{out.stderr}")
+        return out.returncode == 0
+
+    try:
+        prepare_copy(root_path, files, copy, task)
+        ok = step([sys.executable, "-m", "dpmpbkit", "check-params"])
+        ok = ok and step([sys.executable, "-m", "dvc", "repro", *(stages or [])])
+        metrics = metric_files(copy, _ancestors(copy, stages, env)) if ok else {}
+    except (OSError, ValueError, subprocess.CalledProcessError, KeyError) as exc:
+        log.append(f"{type(exc).__name__}: {exc}")
+        ok, metrics = False, {}
+    return {"ok": ok, "log": "\n".join(log)[-LOG_TAIL:], "metrics": metrics}
+
+
+def _local(jobs: int) -> Callable:
+    def execute(calls: list[tuple], on_done: Callable) -> None:
+        from concurrent.futures import ThreadPoolExecutor, as_completed
+
+        with ThreadPoolExecutor(max_workers=jobs) as pool:  # each task's work is its own processes
+            futures = {pool.submit(run_task, *call): call for call in calls}
+            for future in as_completed(futures):
+                on_done(futures[future][2], future.result())
+    return execute
+
+
+def _ray(jobs: int, address: str | None) -> Callable:
+    def execute(calls: list[tuple], on_done: Callable) -> None:
+        try:
+            import ray
+        except ImportError as exc:
+            raise RuntimeError("--executor ray needs Ray: pip install 'dpmpbkit[cluster]' (make setup installs it)") \
+                from exc
+        started = not ray.is_initialized()
+        if started:
+            if address:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            else:
+                ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
+        remote = ray.remote(num_cpus=1, max_retries=1)(run_task)  # a lost worker: its task tried once more
+        pending = {remote.remote(*call): call for call in calls}
+        try:
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=1)
+                call = pending.pop(done[0])
+                try:
+                    result = ray.get(done[0])
+                except Exception as exc:  # noqa: BLE001 (a lost worker, a crashed task: that task fails)
+                    result = {"ok": False, "log": f"{type(exc).__name__}: {exc}"[-LOG_TAIL:], "metrics": {}}
+                on_done(call[2], result)
+        finally:
+            if started:
+                ray.shutdown()
+    return execute
+
+
+def write_seed(folder: Path, metrics: dict[str, str]) -> None:
+    """A seed's metric files, whole: written into a temporary folder, then moved into place."""
+    tmp = folder.with_name(folder.name + ".tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    for rel, text in metrics.items():
+        (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp / rel).write_text(text)
+    tmp.mkdir(parents=True, exist_ok=True)
+    old = folder.with_name(folder.name + ".old")
+    if folder.exists():
+        folder.rename(old)
+    tmp.rename(folder)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | None = None,
+          report: list[str] | None = None, executor: str = "local", jobs: int = 2, address: str | None = None,
+          root: str | Path = ".", progress: Callable[[str], None] = print,
+          ablations_dir: str | Path | None = None, work_dir: str | Path | None = None) -> dict:
+    """Run a sweep (module docstring); returns its manifest. Raises SweepFailed naming the failed tasks
+    after every other task's files are in place. ``ablations_dir`` and ``work_dir`` (default: the
+    project's metrics/ablations and .dvc/tmp/sweeps) hold the results and the working copies."""
+    root = Path(root).resolve()
+    if not name or "/" in name or name.startswith("."):
+        raise ValueError(f"sweep {name!r}: a name is one folder name (letters, digits, -, _)")
+    if executor not in EXECUTORS:
+        raise ValueError(f"--executor {executor}: choose one of {', '.join(EXECUTORS)}")
+    if jobs < 1:
+        raise ValueError(f"--jobs {jobs}: must be >= 1")
+    if not seeds or not all(0 <= s < 2 ** 32 for s in seeds):
+        raise ValueError(f"--seeds {seeds}: at least one, each in [0, 2**32) (the rule of seed)")
+    parsed = parse_settings(settings)
+    defined = yaml.safe_load((root / "dvc.yaml").read_text())["stages"]
+    unknown = [s for s in stages or [] if s.split("@")[0] not in defined]
+    if unknown:
+        raise ValueError(f"--stages {' '.join(unknown)}: no such stage in dvc.yaml")
+    base = yaml.safe_load((root / "params.yaml").read_text())
+    for key, values in parsed:
+        for value in values:
+            set_param(json.loads(json.dumps(base)), key, value)  # an unknown key stops here
+    tasks = tasks_of(parsed, seeds)
+    files = project_files(root)
+    out_dir = Path(ablations_dir or root / ABLATIONS) / name
+    work = Path(work_dir or root / WORK)
+    manifest_path = out_dir / "manifest.json"
+    old = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    keys = {t.name: code_key(root, files, t, stages) for t in tasks}
+    todo = [t for t in tasks if old.get("tasks", {}).get(t.name) != keys[t.name]
+            or not (out_dir / t.variant / f"seed-{t.seed}").is_dir()]
+    for t in tasks:
+        if t not in todo:
+            progress(f"up to date {t.name}")
+    failed: dict[str, str] = {}
+    done_keys = {n: k for n, k in old.get("tasks", {}).items() if n in keys and k == keys[n]}
+    t0 = time.monotonic()
+
+    def on_done(task: Task, result: dict) -> None:
+        if result["ok"]:
+            write_seed(out_dir / task.variant / f"seed-{task.seed}", result["metrics"])
+            done_keys[task.name] = keys[task.name]
+            progress(f"[{(time.monotonic() - t0) / 60:5.1f} min] done   {task.name}")
+        else:
+            failed[task.name] = result["log"]
+            progress(f"[{(time.monotonic() - t0) / 60:5.1f} min] FAILED {task.name}; the end of its log:\n"
+                     f"{result['log']}")
+
+    if todo:
+        progress(f"sweep {name}: {len(todo)} of {len(tasks)} tasks with the {executor} executor")
+        run = _local(jobs) if executor == "local" else _ray(jobs, address)
+        run([(str(root), str(work / name), t, stages, files) for t in todo], on_done)
+    variants: dict[str, list[int]] = {}
+    for t in tasks:
+        if t.name in done_keys:
+            variants.setdefault(t.variant, []).append(t.seed)
+    command = ["python", "-m", "dpmpbkit", "sweep", name, *[w for s in settings for w in ("-S", s)], "--seeds",
+               *map(str, seeds), *(["--stages", *stages] if stages else []), *(["--report", *report] if report else [])]
+    manifest = {"command": shlex.join(command), "variants": variants,
+                "report": list(report or old.get("report", [])), "stages": stages or [],
+                "tasks": dict(sorted(done_keys.items()))}
+    write_json(manifest_path, manifest)
+    if failed:
+        raise SweepFailed(f"sweep {name}: {len(failed)} of {len(tasks)} tasks failed ({', '.join(sorted(failed))}); "
+                           f"the others' files are in {out_dir}")
+    return manifest
