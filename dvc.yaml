@@ -620,6 +620,7 @@ stages:
       - metrics/bench.json
       - metrics/pipeline_times.json
       - metrics/trainer_change.json
+      - metrics/ablations             # the committed sweeps (python -m dpmpbkit sweep)
     outs:
       - outputs/notebooks/12_report.ipynb
       - docs/report.md:

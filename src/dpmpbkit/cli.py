@@ -216,7 +216,7 @@ def _cmd_export_mjcf(args) -> int:
 def _cmd_claims(args) -> int:
     from .analysis.claims import evaluate_claims, render_markdown
     from .multiseed import (gather_experiments, load_seed_metrics, queue_seeds, save_seed_metrics, stage_metric_files,
-                            workspace_metrics, write_claims)
+                            sweep_seeds, workspace_metrics, write_claims)
 
     p = load_params(args.params)
     for seed in args.seeds:
@@ -232,14 +232,17 @@ def _cmd_claims(args) -> int:
         where = "metrics/seeds/seed-<n>/ (run them: claims without --no-run)"
     else:
         files = stage_metric_files(args.stages) if args.stages else None
-        if others:
-            queue_seeds(others, jobs=args.jobs, stages=args.stages)
-        runs = gather_experiments(others, files)
+        if args.executor != "queue":  # a sweep over the seed, each in its own working copy (dpmpbkit.sweep)
+            runs = sweep_seeds(others, args.executor, args.jobs, args.address, args.stages, files) if others else {}
+        else:
+            if others:
+                queue_seeds(others, jobs=args.jobs, stages=args.stages)
+            runs = gather_experiments(others, files)
         for seed, run in runs.items():
             save_seed_metrics(seed, run)
         if files is not None:  # with the seed's other files, kept from before
             runs = load_seed_metrics(others)
-        where = "`dvc exp show` and `dvc queue status`"
+        where = "`dvc exp show` and `dvc queue status`" if args.executor == "queue" else ".dvc/tmp/sweeps/seeds/"
     missing = sorted(set(others) - set(runs))
     if missing:
         raise RuntimeError(f"no metrics for seed(s) {missing}; see {where}")

@@ -198,7 +198,11 @@ def build_parser() -> argparse.ArgumentParser:
                 "as a DVC experiment (dvc exp run --queue -S seed=N) and its metric files are kept in "
                 "metrics/seeds/seed-N/. Writes metrics/claims.md; the README only with --update-readme.")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="seeds of the table")
-    p.add_argument("--jobs", type=int, default=1, help="experiments run in parallel by the queue")
+    p.add_argument("--jobs", type=int, default=1, help="seeds run in parallel (by the queue, or the sweep's executor)")
+    p.add_argument("--executor", choices=["queue", "local", "ray"], default="queue",
+                   help="queue: DVC's experiment queue; local or ray: a sweep over the seed (python -m dpmpbkit "
+                   "sweep), each seed in its own working copy, here or on Ray (--address)")
+    p.add_argument("--address", help="with --executor ray: a running cluster's address (e.g. auto)")
     p.add_argument("--stages", nargs="+", metavar="STAGE",
                    help="run only these stages (and what they need) per seed, and keep only the metric files they "
                    "write; the seed's other files in metrics/seeds/seed-N/ stay (e.g. myoleg_push "

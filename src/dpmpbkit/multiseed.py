@@ -76,6 +76,19 @@ def queue_seeds(seeds: list[int], jobs: int = 1, poll_s: float = 20.0, timeout_s
         print("some experiments failed (see `dvc queue logs <task>`):\n" + "\n".join(failed), file=sys.stderr)
 
 
+def sweep_seeds(seeds: list[int], executor: str, jobs: int, address: str | None = None,
+                stages: list[str] | None = None, files: list[str] | None = None) -> dict[int, dict]:
+    """The pipeline (or ``stages`` and what they need) once per seed as a sweep (:mod:`dpmpbkit.sweep`:
+    the local executor or Ray), each in its own working copy; returns each seed's metric files (all,
+    or ``files``). The copies and their results stay under .dvc/tmp/ (a seed unchanged is not run again)."""
+    from .sweep import sweep
+
+    out = Path(".dvc/tmp/claims")
+    sweep("seeds", [], seeds, stages=stages, executor=executor, jobs=jobs, address=address, ablations_dir=out)
+    return {seed: {name: content for name, content in read_metric_files(out / "seeds" / "base" / f"seed-{seed}").items()
+                   if files is None or name in files} for seed in seeds}
+
+
 def _walk(node):
     if isinstance(node, dict):
         yield node

@@ -39,12 +39,11 @@ from pathlib import Path
 import yaml
 
 from .io import write_json
+from .sweep_executors import EXECUTORS, local_executor, ray_executor
 
 ABLATIONS = Path("metrics/ablations")
 WORK = Path(".dvc/tmp/sweeps")
-EXECUTORS = ("local", "ray")
-# What a task's key hashes: the code and the pipeline (not the results git also keeps).
-KEYED = ("src/", "notebooks/", "tools/", "dvc.yaml", "params.yaml", "environment.txt", "docs/report.template.md")
+PIPELINE = ("dvc.yaml", "params.yaml", "environment.txt")  # with every stage's deps: what a task's key hashes
 LOG_TAIL = 3000
 
 
@@ -135,25 +134,38 @@ def project_files(root: Path) -> list[str]:
     return sorted(f for f in out.split("\0") if f and (root / f).is_file())
 
 
+def keyed_files(root: Path, files: list[str]) -> list[str]:
+    """The files a stage's results can depend on: PIPELINE and every dep of dvc.yaml's stages (its
+    code, notebooks and tools), but nothing under metrics/ (results and measurements, the sweeps'
+    own among them, which only the report reads) and not the CLI above the stages."""
+    deps, outs = set(PIPELINE), {"metrics"}
+    for stage in yaml.safe_load((root / "dvc.yaml").read_text())["stages"].values():
+        stage = stage.get("do", stage)
+        deps |= {d for d in stage.get("deps", []) if isinstance(d, str) and "${" not in d}
+        outs |= {next(iter(o)) if isinstance(o, dict) else o for kind in ("outs", "metrics", "plots")
+                 for o in stage.get(kind, [])}
+
+    def under(f, paths):
+        return f in paths or any(f.startswith(d.rstrip("/") + "/") for d in paths)
+    return [f for f in files if under(f, deps) and not under(f, outs)]
+
+
 def code_key(root: Path, files: list[str], task: Task, stages: list[str] | None) -> str:
-    """What a task's results depend on, hashed: the KEYED files' bytes, the variant, the seed, the stages."""
+    """What a task's results depend on, hashed: the keyed files' bytes, the variant, the seed, the stages."""
     h = hashlib.sha256()
-    for f in files:
-        if f.startswith(KEYED):
-            h.update(f.encode() + b"\0" + (root / f).read_bytes() + b"\0")
+    for f in keyed_files(root, files):
+        h.update(f.encode() + b"\0" + (root / f).read_bytes() + b"\0")
     h.update(json.dumps([task.values, task.seed, stages or []], sort_keys=True, default=str).encode())
     return h.hexdigest()
 
 
 def prepare_copy(root: Path, files: list[str], copy: Path, task: Task) -> None:
     """``copy`` holds the project's files with the task's params, as a git + DVC repository of its
-    own. A copy made before gets only the code and pipeline (KEYED): its own dvc.lock and outputs
-    stay, so DVC runs again only what changed."""
+    own. A copy made before gets only the keyed files: its own dvc.lock and outputs stay, so DVC
+    runs again only what changed."""
     fresh = not copy.exists()
     copy.mkdir(parents=True, exist_ok=True)
-    for f in files:
-        if not fresh and not f.startswith(KEYED):
-            continue
+    for f in files if fresh else keyed_files(root, files):
         dst = copy / f
         dst.parent.mkdir(parents=True, exist_ok=True)
         if not dst.exists() or dst.read_bytes() != (root / f).read_bytes():
@@ -197,6 +209,17 @@ def metric_files(copy: Path, stages: list[str]) -> dict[str, str]:
     return out
 
 
+def _die_with_parent() -> None:
+    """In a task's child (Linux): SIGTERM when the task's process dies (a lost Ray worker), so
+    that its DVC run stops too (and with it the stage: tools/run_notebook.py)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, 15)  # PR_SET_PDEATHSIG, SIGTERM
+    except (OSError, AttributeError):
+        pass
+
+
 def run_task(root: str, work: str, task: Task, stages: list[str] | None, files: list[str]) -> dict:
     """One task in its working copy under ``work``: {"ok", "log", "metrics"}. Never raises for a
     failing pipeline (the log says why); the working copy stays for a look and for the next run."""
@@ -208,7 +231,7 @@ def run_task(root: str, work: str, task: Task, stages: list[str] | None, files: 
     log: list[str] = []
 
     def step(cmd: list[str]) -> bool:
-        out = subprocess.run(cmd, cwd=copy, env=env, capture_output=True, text=True)
+        out = subprocess.run(cmd, cwd=copy, env=env, capture_output=True, text=True, preexec_fn=_die_with_parent)
         log.append(f"$ {' '.join(cmd)}\n{out.stdout}{out.stderr}")
         return out.returncode == 0
 
@@ -221,47 +244,6 @@ def run_task(root: str, work: str, task: Task, stages: list[str] | None, files: 
         log.append(f"{type(exc).__name__}: {exc}")
         ok, metrics = False, {}
     return {"ok": ok, "log": "\n".join(log)[-LOG_TAIL:], "metrics": metrics}
-
-
-def _local(jobs: int) -> Callable:
-    def execute(calls: list[tuple], on_done: Callable) -> None:
-        from concurrent.futures import ThreadPoolExecutor, as_completed
-
-        with ThreadPoolExecutor(max_workers=jobs) as pool:  # each task's work is its own processes
-            futures = {pool.submit(run_task, *call): call for call in calls}
-            for future in as_completed(futures):
-                on_done(futures[future][2], future.result())
-    return execute
-
-
-def _ray(jobs: int, address: str | None) -> Callable:
-    def execute(calls: list[tuple], on_done: Callable) -> None:
-        try:
-            import ray
-        except ImportError as exc:
-            raise RuntimeError("--executor ray needs Ray: pip install 'dpmpbkit[cluster]' (make setup installs it)") \
-                from exc
-        started = not ray.is_initialized()
-        if started:
-            if address:
-                ray.init(address=address, include_dashboard=False, log_to_driver=False)
-            else:
-                ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
-        remote = ray.remote(num_cpus=1, max_retries=1)(run_task)  # a lost worker: its task tried once more
-        pending = {remote.remote(*call): call for call in calls}
-        try:
-            while pending:
-                done, _ = ray.wait(list(pending), num_returns=1)
-                call = pending.pop(done[0])
-                try:
-                    result = ray.get(done[0])
-                except Exception as exc:  # noqa: BLE001 (a lost worker, a crashed task: that task fails)
-                    result = {"ok": False, "log": f"{type(exc).__name__}: {exc}"[-LOG_TAIL:], "metrics": {}}
-                on_done(call[2], result)
-        finally:
-            if started:
-                ray.shutdown()
-    return execute
 
 
 def write_seed(folder: Path, metrics: dict[str, str]) -> None:
@@ -332,8 +314,8 @@ def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | 
 
     if todo:
         progress(f"sweep {name}: {len(todo)} of {len(tasks)} tasks with the {executor} executor")
-        run = _local(jobs) if executor == "local" else _ray(jobs, address)
-        run([(str(root), str(work / name), t, stages, files) for t in todo], on_done)
+        run = local_executor(jobs) if executor == "local" else ray_executor(jobs, address)
+        run(run_task, [(str(root), str(work / name), t, stages, files) for t in todo], lambda c, r: on_done(c[2], r))
     variants: dict[str, list[int]] = {}
     for t in tasks:
         if t.name in done_keys:

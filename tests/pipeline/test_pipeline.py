@@ -65,7 +65,7 @@ def pipeline(params_dict, tmp_path_factory):
     # and what the report stage reads that no stage writes (the claims over seeds, timings, the trainer's change)
     for name in ("dvc.yaml", "notebooks", "src", "tools", "docs/report.template.md", "metrics/claims.md",
                  "metrics/seeds", "metrics/bench.json", "metrics/pipeline_times.json",
-                 "metrics/trainer_change.json"):
+                 "metrics/trainer_change.json", "metrics/ablations"):
         src = ROOT / name
         dst = work / name
         dst.parent.mkdir(parents=True, exist_ok=True)

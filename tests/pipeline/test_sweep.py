@@ -1,11 +1,14 @@
 """python -m dpmpbkit sweep: variants × seeds, each in its own working copy, on the local
-executor and on a local Ray; the same files from both; a failing variant named, the others kept."""
+executor and on a local Ray; the same files from both; a failing variant or a lost worker named (or
+retried), the others kept."""
 
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -110,3 +113,59 @@ def test_bad_sweep_options_are_one_line_errors_and_write_nothing(project, args, 
     out = sweep(project, "bad", *args, "--seeds", "0")
     assert out.returncode == 2 and out.stderr.count("\n") == 1 and message in out.stderr, out.stderr
     assert not (project / "metrics/ablations/bad").exists()
+
+
+def _task_workers() -> list[int]:
+    """The Ray workers running a sweep task now (Ray names a busy worker's process ray::run_task)."""
+    found = []
+    for entry in Path("/proc").glob("[0-9]*"):
+        try:
+            if (entry / "cmdline").read_bytes().startswith(b"ray::run_task"):
+                found.append(int(entry.name))
+        except OSError:
+            pass
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc")
+def test_a_worker_lost_mid_sweep_is_retried_or_named_and_the_others_are_kept(project):
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}",
+               PYTHONPATH=str(project / "src"))
+    run = subprocess.Popen([sys.executable, "-m", "dpmpbkit", "sweep", "lost_worker", "-S",
+                            "collect.steps_per_state=10,12", "--seeds", "0", "--stages", "collect_summary",
+                            "--executor", "ray", "--jobs", "2"], cwd=project, env=env, stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(_task_workers()) < 2:
+            time.sleep(0.2)
+        workers = _task_workers()
+        assert workers, "no Ray worker ran a task"
+        time.sleep(3)  # in the middle of its DVC run
+        os.kill(workers[0], signal.SIGKILL)
+        out, err = run.communicate(timeout=900)
+    finally:
+        run.kill()
+    folder = project / "metrics/ablations/lost_worker"
+    manifest = json.loads((folder / "manifest.json").read_text())
+    kept = {f"{v}/seed-{s}" for v, seeds in manifest["variants"].items() for s in seeds}
+    if run.returncode == 0:  # the lost task was tried again, and both are in place
+        assert kept == {"collect.steps_per_state=10/seed-0", "collect.steps_per_state=12/seed-0"}
+    else:  # or it is named as failed, with the other one's files in place
+        assert run.returncode == 1 and "FAILED " in out and len(kept) == 1, out[-3000:] + err[-3000:]
+    for name in kept:
+        assert json.loads((folder / name / "collect.json").read_text())
+    assert not list(folder.rglob("*.tmp"))
+
+
+def test_claims_over_seeds_run_as_a_sweep_on_ray(project, local_and_ray):
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}",
+               PYTHONPATH=str(project / "src"))
+    out = subprocess.run([sys.executable, "-m", "dpmpbkit", "claims", "--seeds", "1", "--stages", "collect_summary",
+                          "--executor", "ray", "--jobs", "2"], cwd=project, env=env, capture_output=True, text=True,
+                         timeout=900)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    kept = json.loads((project / "metrics/seeds/seed-1/collect.json").read_text())
+    local, _ = local_and_ray  # params.yaml's own value (12): the same run as that variant's
+    assert kept == json.loads((local / "collect.steps_per_state=12/seed-1/collect.json").read_text())
+    assert (project / "metrics/claims.md").exists()

@@ -144,8 +144,8 @@ def run_times_text(metrics_dir: Path) -> str:
 
 
 def ablations_table(metrics_dir: Path) -> str:
-    """Every committed ablation (``metrics/ablations/<name>/``): its command and, per variant,
-    the mean over seeds of the values its manifest names."""
+    """Every committed ablation (``metrics/ablations/<name>/``): its command and, per variant, the
+    mean ± standard error over seeds of the values its manifest names (n: the seeds)."""
     root = metrics_dir / ABLATIONS_DIR
     manifests = sorted(root.glob("*/manifest.json")) if root.is_dir() else []
     if not manifests:
@@ -157,13 +157,18 @@ def ablations_table(metrics_dir: Path) -> str:
         metrics = Metrics(manifest_path.parent)
         rows = []
         for variant, seeds in manifest["variants"].items():
-            cells = [variant]
+            cells = [variant, len(seeds)]
             for ref in manifest["report"]:
-                values = [metrics.value(f"{variant}/seed-{s}/{ref}") for s in seeds]
-                cells.append(_g(sum(values) / len(values)))
+                values = [float(metrics.value(f"{variant}/seed-{s}/{ref}")) for s in seeds]
+                mean = sum(values) / len(values)
+                if len(values) > 1:
+                    se = (sum((v - mean) ** 2 for v in values) / (len(values) - 1) / len(values)) ** 0.5
+                    cells.append(f"{_g(mean)} ± {_g(se, 2)}")
+                else:
+                    cells.append(_g(mean))
             rows.append(cells)
         parts.append(f"**{manifest_path.parent.name}** (`{manifest['command']}`)\n\n"
-                     + _table(["variant", *manifest["report"]], rows))
+                     + _table(["variant", "n", *manifest["report"]], rows))
     return "\n\n".join(parts)
 
 

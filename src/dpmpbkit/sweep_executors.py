@@ -1,0 +1,59 @@
+"""Where a sweep's tasks run: ``local`` (threads here) or ``ray`` (Ray tasks, local or a cluster).
+
+An executor is ``execute(func, calls, on_done)``: ``func(*call)`` for every call, ``on_done(call,
+result)`` as each one ends, in the order they end. A result is a dict with ``ok``, ``log`` and
+``metrics`` (:func:`dpmpbkit.sweep.run_task`); a task lost to Ray becomes a failed one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+EXECUTORS = ("local", "ray")
+LOG_TAIL = 3000
+
+
+def local_executor(jobs: int) -> Callable:
+    """``jobs`` calls at a time in threads of this process (each call's work is its own processes)."""
+
+    def execute(func: Callable, calls: list[tuple], on_done: Callable) -> None:
+        from concurrent.futures import ThreadPoolExecutor, as_completed
+
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            futures = {pool.submit(func, *call): call for call in calls}
+            for future in as_completed(futures):
+                on_done(futures[future], future.result())
+    return execute
+
+
+def ray_executor(jobs: int, address: str | None) -> Callable:
+    """Each call a Ray task of one CPU, on the Ray this process has, or a local one of ``jobs`` CPUs, or
+    the cluster at ``address``; a call that raises or whose worker is lost twice gives a failed result."""
+
+    def execute(func: Callable, calls: list[tuple], on_done: Callable) -> None:
+        try:
+            import ray
+        except ImportError as exc:
+            raise RuntimeError("--executor ray needs Ray: pip install 'dpmpbkit[cluster]' (make setup installs it)") \
+                from exc
+        started = not ray.is_initialized()
+        if started:
+            if address:
+                ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            else:
+                ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
+        remote = ray.remote(num_cpus=1, max_retries=1)(func)  # a lost worker: its task tried once more
+        pending = {remote.remote(*call): call for call in calls}
+        try:
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=1)
+                call = pending.pop(done[0])
+                try:
+                    result = ray.get(done[0])
+                except Exception as exc:  # noqa: BLE001 (a lost worker, a crashed task: that task fails)
+                    result = {"ok": False, "log": f"{type(exc).__name__}: {exc}"[-LOG_TAIL:], "metrics": {}}
+                on_done(call, result)
+        finally:
+            if started:
+                ray.shutdown()
+    return execute
