@@ -199,7 +199,9 @@ def build_parser() -> argparse.ArgumentParser:
                 "metrics/seeds/seed-N/. Writes metrics/claims.md; the README only with --update-readme.")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="seeds of the table")
     p.add_argument("--jobs", type=int, default=1, help="seeds run in parallel (by the queue, or the sweep's executor)")
-    p.add_argument("--executor", choices=["queue", "local", "ray"], default="queue",
+    from .sweep_executors import EXECUTORS
+
+    p.add_argument("--executor", choices=["queue", *EXECUTORS], default="queue",
                    help="queue: DVC's experiment queue; local or ray: a sweep over the seed (python -m dpmpbkit "
                    "sweep), each seed in its own working copy, here or on Ray (--address)")
     p.add_argument("--address", help="with --executor ray: a running cluster's address (e.g. auto)")
@@ -233,7 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--report", nargs="+", metavar="REF", default=[],
                    help="the values the report's ablation table shows, as references into a seed's metric "
                    "files (e.g. control/proposed/e_z_mean)")
-    p.add_argument("--executor", choices=["local", "ray"], default="local",
+    p.add_argument("--executor", choices=list(EXECUTORS), default="local",
                    help="local: --jobs tasks at a time here; ray: Ray tasks (a local Ray, or --address)")
     p.add_argument("--jobs", type=int, default=2, help="tasks at a time (local), CPUs of a local Ray")
     p.add_argument("--address", help="with --executor ray: a running cluster's address (e.g. auto)")

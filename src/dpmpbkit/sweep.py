@@ -39,12 +39,11 @@ from pathlib import Path
 import yaml
 
 from .io import write_json
-from .sweep_executors import EXECUTORS, local_executor, ray_executor
+from .sweep_executors import EXECUTORS, LOG_TAIL, local_executor, ray_executor
 
 ABLATIONS = Path("metrics/ablations")
 WORK = Path(".dvc/tmp/sweeps")
 PIPELINE = ("dvc.yaml", "params.yaml", "environment.txt")  # with every stage's deps: what a task's key hashes
-LOG_TAIL = 3000
 
 
 class SweepFailed(RuntimeError):
@@ -150,10 +149,10 @@ def keyed_files(root: Path, files: list[str]) -> list[str]:
     return [f for f in files if under(f, deps) and not under(f, outs)]
 
 
-def code_key(root: Path, files: list[str], task: Task, stages: list[str] | None) -> str:
+def code_key(root: Path, keyed: list[str], task: Task, stages: list[str] | None) -> str:
     """What a task's results depend on, hashed: the keyed files' bytes, the variant, the seed, the stages."""
     h = hashlib.sha256()
-    for f in keyed_files(root, files):
+    for f in keyed:
         h.update(f.encode() + b"\0" + (root / f).read_bytes() + b"\0")
     h.update(json.dumps([task.values, task.seed, stages or []], sort_keys=True, default=str).encode())
     return h.hexdigest()
@@ -292,7 +291,8 @@ def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | 
     work = Path(work_dir or root / WORK)
     manifest_path = out_dir / "manifest.json"
     old = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
-    keys = {t.name: code_key(root, files, t, stages) for t in tasks}
+    keyed = keyed_files(root, files)
+    keys = {t.name: code_key(root, keyed, t, stages) for t in tasks}
     todo = [t for t in tasks if old.get("tasks", {}).get(t.name) != keys[t.name]
             or not (out_dir / t.variant / f"seed-{t.seed}").is_dir()]
     for t in tasks:
