@@ -7,26 +7,11 @@
 vars:
   - nb: tools/run_notebook.py  # papermill, then nbstripout of run-to-run metadata
 
-# `dvc plots show` draws the training curves (train and held-out MSE per epoch, every run,
-# once each) and shows the study's figures as images.
-plots:
-  - metrics/curves:
-      x: epoch
-      y: [train_mse, holdout_mse]
-      x_label: epoch
-      y_label: MSE (normalised units)
-  - figures/sim_collect.png
-  - figures/sim_pb_map.png
-  - figures/sim_pb.png
-  - figures/sim_control1.png
-  - figures/sim_control2.png
-  - figures/sim_control3.png
-  - figures/act_pb.png
-  - figures/act_control.png
-  - figures/sim_generalisation.png
-  - figures/sim_generalisation_nearest.png
-  - figures/sim_generalisation_bias.png
-  - figures/sim_control_rate.png
+# Figures and training curves are committed (cache: false) and declared as plots, not outs: DVC's
+# run-cache keeps a stage whose uncached outputs are all metrics or plots, so a sweep's working copy
+# (dpmpbkit.sweep) restores such a stage run before instead of running it. `dvc plots show` shows
+# the figures as images and the held-out MSE per epoch of every training run (the stages'
+# notebooks draw the training MSE beside it).
 
 stages:
   collect:
@@ -176,6 +161,7 @@ stages:
       - robot.control_period_s
     outs:
       - outputs/notebooks/01_collect_summary.ipynb
+    plots:
       - figures/sim_collect.png:
           cache: false
     metrics:
@@ -215,8 +201,11 @@ stages:
       outs:
         - data/models/${key}.pt
         - outputs/notebooks/02_train_${key}.ipynb
-        - metrics/curves/train_${key}.csv:  # drawn by the top-level plots: entry
+      plots:
+        - metrics/curves/train_${key}.csv:
             cache: false
+            x: epoch
+            y: holdout_mse  # and train_mse: the stage's notebook draws both
 
   pb_map:
     cmd: ${nb} notebooks/03_pb_map.ipynb outputs/notebooks/03_pb_map.ipynb
@@ -246,6 +235,7 @@ stages:
       - train.rollout_steps_eval
     outs:
       - outputs/notebooks/03_pb_map.ipynb
+    plots:
       - figures/sim_pb_map.png:
           cache: false
     metrics:
@@ -289,6 +279,7 @@ stages:
     outs:
       - outputs/notebooks/04_online.ipynb
       - data/online/pb_trajectories.npz
+    plots:
       - figures/sim_pb.png:
           cache: false
     metrics:
@@ -332,6 +323,7 @@ stages:
     outs:
       - outputs/notebooks/05_push.ipynb
       - data/push
+    plots:
       - figures/sim_control1.png:
           cache: false
       - figures/sim_control2.png:
@@ -379,6 +371,7 @@ stages:
     outs:
       - outputs/notebooks/06_shoes.ipynb
       - data/push_shoes
+    plots:
       - figures/act_pb.png:
           cache: false
       - figures/act_control.png:
@@ -406,6 +399,7 @@ stages:
       - src/dpmpbkit/io.py
       - src/dpmpbkit/loops
       - src/dpmpbkit/model
+      - src/dpmpbkit/parallel.py
       - src/dpmpbkit/robot
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
@@ -429,6 +423,7 @@ stages:
       - outputs/notebooks/07_generalisation.ipynb
       - metrics/generalisation_states.json:
           cache: false
+    plots:
       - figures/sim_generalisation.png:
           cache: false
       - figures/sim_generalisation_nearest.png:
@@ -480,8 +475,11 @@ stages:
       outs:
         - data/models/rate_${key}.pt
         - outputs/notebooks/10_rate_model_${key}.ipynb
+      plots:
         - metrics/curves/train_rate_${key}.csv:
             cache: false
+            x: epoch
+            y: holdout_mse  # and train_mse: the stage's notebook draws both
 
   control_rate:                       # E10 (ours)
     cmd: ${nb} notebooks/11_control_rate.ipynb outputs/notebooks/11_control_rate.ipynb
@@ -523,6 +521,7 @@ stages:
       - control_rate
     outs:
       - outputs/notebooks/11_control_rate.ipynb
+    plots:
       - figures/sim_control_rate.png:
           cache: false
     metrics:
@@ -734,8 +733,11 @@ stages:
       outs:
         - data/myoleg/models/${key}.pt
         - outputs/notebooks/myoleg_02_train_${key}.ipynb
+      plots:
         - metrics/curves/myoleg_train_${key}.csv:
             cache: false
+            x: epoch
+            y: holdout_mse  # and train_mse: the stage's notebook draws both
 
   myoleg_collect_summary:             # E1 on MyoLeg: the three collection methods side by side
     cmd: >-
@@ -765,6 +767,7 @@ stages:
       - myoleg_study.collect
     outs:
       - outputs/notebooks/myoleg_01_collect_summary.ipynb
+    plots:
       - figures/myoleg_collect.png:
           cache: false
     metrics:
@@ -803,6 +806,7 @@ stages:
       - train.rollout_steps_eval
     outs:
       - outputs/notebooks/myoleg_03_pb_map.ipynb
+    plots:
       - figures/myoleg_pb_map.png:
           cache: false
     metrics:
@@ -849,6 +853,7 @@ stages:
     outs:
       - outputs/notebooks/myoleg_04_online.ipynb
       - data/myoleg/online/pb_trajectories.npz
+    plots:
       - figures/myoleg_pb.png:
           cache: false
     metrics:
@@ -884,6 +889,7 @@ stages:
       - myoleg_study.body_changes
     outs:
       - outputs/notebooks/13_body_changes.ipynb
+    plots:
       - figures/myoleg_body_changes.png:
           cache: false
     metrics:
@@ -970,6 +976,7 @@ stages:
     outs:
       - outputs/notebooks/myoleg_05_push.ipynb
       - data/myoleg/push
+    plots:
       - figures/myoleg_control1.png:
           cache: false
       - figures/myoleg_control2.png:
@@ -1038,6 +1045,7 @@ stages:
       - src/dpmpbkit/io.py
       - src/dpmpbkit/loops
       - src/dpmpbkit/model
+      - src/dpmpbkit/parallel.py
       - src/dpmpbkit/robot
       - src/dpmpbkit/seeding.py
       - src/dpmpbkit/stages/__init__.py
@@ -1059,6 +1067,7 @@ stages:
       - outputs/notebooks/myoleg_07_generalisation.ipynb
       - metrics/myoleg_generalisation_states.json:
           cache: false
+    plots:
       - figures/myoleg_generalisation.png:
           cache: false
       - figures/myoleg_generalisation_nearest.png:

@@ -177,7 +177,9 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
                                       #   (drawn_states), open-loop training, an ensemble of 3 models, the gate
     ours_pd_fallback: {run: ours, members: [ours_member1, ours_member2], gate: true, fallback: pd_tuned}   # ours, the
                                       #   tuned PD acting where the gate holds
-  workers: 2                          # processes running body states in parallel
+  workers: 2                          # body states run in parallel: processes, or the CPUs of a local Ray
+  executor: processes                 # processes (forked here) | ray (each state a Ray task; a cluster's if
+                                      #   RAY_ADDRESS is set: the report's Ablations); the same results
 
 control_rate:                         # E10 (ours): the push of push.* at (0, 0) at higher control rates
   periods_s: [0.2, 0.066, 0.02, 0.01] # 5, 15.2, 50, 100 Hz (whole numbers of 2 ms physics steps); the first is E1-E9's
@@ -291,6 +293,7 @@ myoleg_study:                         # E11: the study on MyoLeg; theta constant
     designs:
       ours: {run: ours, members: [ours_member1, ours_member2], gate: true, fallback: none}
     workers: 2
+    executor: processes
   online_test_states_deg: [[-5.0, 0.1], [5.0, -0.1]]  # E4 on MyoLeg: the paper's (-5, 0.5), (5, -0.5) with the
                                       #   offset scaled as the grid's (+-5 -> +-1 deg)
   body_changes:                       # E11: each body change's effect on the push response (None), measured

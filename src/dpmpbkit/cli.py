@@ -257,9 +257,9 @@ def _cmd_claims(args) -> int:
 def _cmd_sweep(args) -> int:
     from .sweep import SweepFailed, sweep
 
+    options = dict(executor=args.executor, jobs=args.jobs, address=args.address, run_cache=not args.no_run_cache)
     try:
-        manifest = sweep(args.name, args.settings, args.seeds, stages=args.stages, report=args.report,
-                         executor=args.executor, jobs=args.jobs, address=args.address)
+        manifest = sweep(args.name, args.settings, args.seeds, stages=args.stages, report=args.report, **options)
     except SweepFailed as exc:  # not bad input: status 1, the failed tasks named (their logs printed above)
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -239,6 +239,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="local: --jobs tasks at a time here; ray: Ray tasks (a local Ray, or --address)")
     p.add_argument("--jobs", type=int, default=2, help="tasks at a time (local), CPUs of a local Ray")
     p.add_argument("--address", help="with --executor ray: a running cluster's address (e.g. auto)")
+    p.add_argument("--no-run-cache", action="store_true",
+                   help="run every stage of a new working copy (by default a stage run before with the same "
+                   "code, deps and params, by the project or another task, is restored from DVC's run-cache)")
 
     from .verify import CROSS_MACHINE_RTOL, SPREAD_RTOL
 

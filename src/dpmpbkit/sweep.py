@@ -12,7 +12,9 @@ puts its ``src`` first). The metric files of the stages it ran come back as text
 ``metrics/ablations/NAME/<variant>/seed-<n>/`` (committed) only when the task succeeded, each
 seed's folder written whole or not at all, with ``manifest.json``: the command, each variant's
 seeds, the values the report shows and each task's key. A task whose key (the code, the
-params, the variant, the seed, the stages) is the manifest's is not run again.
+params, the variant, the seed, the stages) is the manifest's is not run again. Every copy uses the
+project's DVC cache: a stage whose code, deps and params were run before (by the project or by another
+task, e.g. the stages upstream of the one a variant changes) is restored from DVC's run-cache, not run.
 
 Executors: ``local`` runs ``--jobs`` tasks at a time here; ``ray``, each task a Ray task on a
 local Ray (``--jobs`` CPUs) or a cluster (``--address``; every node with the project at the same
@@ -39,6 +41,7 @@ from pathlib import Path
 import yaml
 
 from .io import write_json
+from .parallel import die_with_parent
 from .sweep_executors import EXECUTORS, LOG_TAIL, local_executor, ray_executor
 
 ABLATIONS = Path("metrics/ablations")
@@ -180,6 +183,9 @@ def prepare_copy(root: Path, files: list[str], copy: Path, task: Task) -> None:
     (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     if not (copy / ".git").exists():
         subprocess.run(["git", "init", "-q"], cwd=copy, check=True)
+    # the project's DVC cache, run-cache included: a stage run before with the same code, deps and params
+    # (by the project, or by another task: the other variants' unchanged upstream stages) is restored, not run
+    (copy / ".dvc" / "config.local").write_text(f"[cache]\n    dir = {(root / '.dvc' / 'cache').resolve()}\n")
 
 
 def _ancestors(copy: Path, stages: list[str] | None, env: dict) -> list[str]:
@@ -208,20 +214,17 @@ def metric_files(copy: Path, stages: list[str]) -> dict[str, str]:
     return out
 
 
-def _die_with_parent() -> None:
-    """In a task's child (Linux): SIGTERM when the task's process dies (a lost Ray worker), so
-    that its DVC run stops too (and with it the stage: tools/run_notebook.py)."""
-    try:
-        import ctypes
-
-        ctypes.CDLL(None, use_errno=True).prctl(1, 15)  # PR_SET_PDEATHSIG, SIGTERM
-    except (OSError, AttributeError):
-        pass
+def stage_counts(log: str) -> dict[str, int]:
+    """How many stages a ``dvc repro`` log says it ran, and restored from DVC's run-cache."""
+    return {"ran": len(re.findall(r"^Running stage '", log, re.M)),
+            "restored": len(re.findall(r"^Stage '[^']+' is cached - skipping run", log, re.M))}
 
 
-def run_task(root: str, work: str, task: Task, stages: list[str] | None, files: list[str]) -> dict:
-    """One task in its working copy under ``work``: {"ok", "log", "metrics"}. Never raises for a
-    failing pipeline (the log says why); the working copy stays for a look and for the next run."""
+def run_task(root: str, work: str, task: Task, stages: list[str] | None, files: list[str],
+             run_cache: bool = True) -> dict:
+    """One task in its working copy under ``work``: {"ok", "log", "metrics", "stages"} (stage_counts).
+    Never raises for a failing pipeline (the log says why); the working copy stays for a look and for
+    the next run. ``run_cache=False``: every stage the copy's own lock does not find up to date runs."""
     root_path = Path(root)
     copy = Path(work) / task.variant / f"seed-{task.seed}"
     source = str((copy / "src").resolve())  # the copy's own code, for check-params as for every stage
@@ -230,19 +233,21 @@ def run_task(root: str, work: str, task: Task, stages: list[str] | None, files: 
     log: list[str] = []
 
     def step(cmd: list[str]) -> bool:
-        out = subprocess.run(cmd, cwd=copy, env=env, capture_output=True, text=True, preexec_fn=_die_with_parent)
+        out = subprocess.run(cmd, cwd=copy, env=env, capture_output=True, text=True, preexec_fn=die_with_parent)
         log.append(f"$ {' '.join(cmd)}\n{out.stdout}{out.stderr}")
         return out.returncode == 0
 
     try:
         prepare_copy(root_path, files, copy, task)
         ok = step([sys.executable, "-m", "dpmpbkit", "check-params"])
-        ok = ok and step([sys.executable, "-m", "dvc", "repro", *(stages or [])])
+        ok = ok and step([sys.executable, "-m", "dvc", "repro", *([] if run_cache else ["--no-run-cache"]),
+                          *(stages or [])])
         metrics = metric_files(copy, _ancestors(copy, stages, env)) if ok else {}
     except (OSError, ValueError, subprocess.CalledProcessError, KeyError) as exc:
         log.append(f"{type(exc).__name__}: {exc}")
         ok, metrics = False, {}
-    return {"ok": ok, "log": "\n".join(log)[-LOG_TAIL:], "metrics": metrics}
+    text = "\n".join(log)
+    return {"ok": ok, "log": text[-LOG_TAIL:], "metrics": metrics, "stages": stage_counts(text)}
 
 
 def write_seed(folder: Path, metrics: dict[str, str]) -> None:
@@ -263,10 +268,11 @@ def write_seed(folder: Path, metrics: dict[str, str]) -> None:
 def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | None = None,
           report: list[str] | None = None, executor: str = "local", jobs: int = 2, address: str | None = None,
           root: str | Path = ".", progress: Callable[[str], None] = print,
-          ablations_dir: str | Path | None = None, work_dir: str | Path | None = None) -> dict:
+          ablations_dir: str | Path | None = None, work_dir: str | Path | None = None, run_cache: bool = True) -> dict:
     """Run a sweep (module docstring); returns its manifest. Raises SweepFailed naming the failed tasks
     after every other task's files are in place. ``ablations_dir`` and ``work_dir`` (default: the
-    project's metrics/ablations and .dvc/tmp/sweeps) hold the results and the working copies."""
+    project's metrics/ablations and .dvc/tmp/sweeps) hold the results and the working copies;
+    ``run_cache=False`` runs every stage of a new copy (none restored from DVC's run-cache)."""
     root = Path(root).resolve()
     if not name or "/" in name or name.startswith("."):
         raise ValueError(f"sweep {name!r}: a name is one folder name (letters, digits, -, _)")
@@ -306,7 +312,9 @@ def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | 
         if result["ok"]:
             write_seed(out_dir / task.variant / f"seed-{task.seed}", result["metrics"])
             done_keys[task.name] = keys[task.name]
-            progress(f"[{(time.monotonic() - t0) / 60:5.1f} min] done   {task.name}")
+            n = result["stages"]
+            progress(f"[{(time.monotonic() - t0) / 60:5.1f} min] done   {task.name} ({n['ran']} stage(s) run, "
+                     f"{n['restored']} restored from DVC's run-cache)")
         else:
             failed[task.name] = result["log"]
             progress(f"[{(time.monotonic() - t0) / 60:5.1f} min] FAILED {task.name}; the end of its log:\n"
@@ -315,7 +323,8 @@ def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | 
     if todo:
         progress(f"sweep {name}: {len(todo)} of {len(tasks)} tasks with the {executor} executor")
         run = local_executor(jobs) if executor == "local" else ray_executor(jobs, address)
-        run(run_task, [(str(root), str(work / name), t, stages, files) for t in todo], lambda c, r: on_done(c[2], r))
+        run(run_task, [(str(root), str(work / name), t, stages, files, run_cache) for t in todo],
+            lambda c, r: on_done(c[2], r))
     variants: dict[str, list[int]] = {}
     for t in tasks:
         if t.name in done_keys:

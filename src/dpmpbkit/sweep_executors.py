@@ -28,23 +28,15 @@ def local_executor(jobs: int) -> Callable:
 
 def ray_executor(jobs: int, address: str | None) -> Callable:
     """Each call a Ray task of one CPU, on the Ray this process has, or a local one of ``jobs`` CPUs, or
-    the cluster at ``address``; a call that raises or whose worker is lost twice gives a failed result."""
+    the cluster at ``address`` (else ``RAY_ADDRESS``: :func:`dpmpbkit.parallel.ray_session`); a call that
+    raises or whose worker is lost twice gives a failed result."""
 
     def execute(func: Callable, calls: list[tuple], on_done: Callable) -> None:
-        try:
-            import ray
-        except ImportError as exc:
-            raise RuntimeError("--executor ray needs Ray: pip install 'dpmpbkit[cluster]' (make setup installs it)") \
-                from exc
-        started = not ray.is_initialized()
-        if started:
-            if address:
-                ray.init(address=address, include_dashboard=False, log_to_driver=False)
-            else:
-                ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
-        remote = ray.remote(num_cpus=1, max_retries=1)(func)  # a lost worker: its task tried once more
-        pending = {remote.remote(*call): call for call in calls}
-        try:
+        from .parallel import ray_session
+
+        with ray_session(jobs, address) as ray:
+            remote = ray.remote(num_cpus=1, max_retries=1)(func)  # a lost worker: its task tried once more
+            pending = {remote.remote(*call): call for call in calls}
             while pending:
                 done, _ = ray.wait(list(pending), num_returns=1)
                 call = pending.pop(done[0])
@@ -53,7 +45,4 @@ def ray_executor(jobs: int, address: str | None) -> Callable:
                 except Exception as exc:  # noqa: BLE001 (a lost worker, a crashed task: that task fails)
                     result = {"ok": False, "log": f"{type(exc).__name__}: {exc}"[-LOG_TAIL:], "metrics": {}}
                 on_done(call, result)
-        finally:
-            if started:
-                ray.shutdown()
     return execute

@@ -62,8 +62,11 @@ def files_of(folder: Path) -> dict[str, bytes]:
 def local_and_ray(project):
     local = sweep(project, "on_local", *SWEEP, "--executor", "local")
     assert local.returncode == 0, local.stdout[-3000:] + local.stderr[-3000:]
-    ray = sweep(project, "on_ray", *SWEEP, "--executor", "ray")
+    # every stage run again on Ray: not restored from the run-cache the local sweep filled
+    ray = sweep(project, "on_ray", *SWEEP, "--executor", "ray", "--no-run-cache")
     assert ray.returncode == 0, ray.stdout[-3000:] + ray.stderr[-3000:]
+    for out in (local, ray):
+        assert out.stdout.count("(4 stage(s) run, 0 restored from DVC's run-cache)") == 4, out.stdout
     return project / "metrics/ablations/on_local", project / "metrics/ablations/on_ray"
 
 
@@ -84,6 +87,16 @@ def test_a_sweep_whose_code_and_params_did_not_change_runs_nothing(project, loca
     again = sweep(project, "on_local", *SWEEP)
     assert again.returncode == 0, again.stderr
     assert again.stdout.count("up to date ") == 4 and "done " not in again.stdout
+
+
+def test_a_new_copy_restores_stages_run_before_from_the_run_cache(project, local_and_ray):
+    out = sweep(project, "from_the_run_cache", "-S", "collect.steps_per_state=10", "--seeds", "0",
+                "--stages", "collect_summary")
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    assert "(0 stage(s) run, 4 restored from DVC's run-cache)" in out.stdout, out.stdout
+    local, _ = local_and_ray
+    restored = project / "metrics/ablations/from_the_run_cache/collect.steps_per_state=10/seed-0/collect.json"
+    assert restored.read_bytes() == (local / "collect.steps_per_state=10/seed-0/collect.json").read_bytes()
 
 
 def test_each_working_copy_runs_its_own_code(local_and_ray):

@@ -13,7 +13,7 @@ from .myoleg import MyoLegBodyChangeParams, MyoLegParams, MyoLegSettleParams, My
 from .params import Params
 from .loading import load_params, params_from_dict, read_params_dict, replace_checked
 from .rates import RateSetting, rate_online, rate_setting
-from .sections import (COLLECTION_METHODS, CollectParams, ConfigError, ControlParams, ControlRateParams, DesignParams, DrawnStatesParams,
+from .sections import (COLLECTION_METHODS, GENERALISATION_EXECUTORS, CollectParams, ConfigError, ControlParams, ControlRateParams, DesignParams, DrawnStatesParams,
                        GeneralisationParams, ModelParams, NoiseParams, OnlineParams, PushParams, RenderParams,
                        RobotParams,
                        ShoeExperimentParams, ShoeParams, TrainParams, TrainRunParams)
@@ -21,6 +21,6 @@ from .sections import (COLLECTION_METHODS, CollectParams, ConfigError, ControlPa
 __all__ = ["load_params", "params_from_dict", "read_params_dict", "replace_checked", "ConfigError", "COLLECTION_METHODS", "Params", "RobotParams",
            "NoiseParams", "ShoeParams", "CollectParams", "ModelParams", "TrainParams", "TrainRunParams",
            "OnlineParams", "ControlParams", "PushParams", "ShoeExperimentParams", "DrawnStatesParams", "DesignParams",
-           "GeneralisationParams", "RenderParams", "ControlRateParams", "RateSetting", "rate_online", "rate_setting",
+           "GeneralisationParams", "GENERALISATION_EXECUTORS", "RenderParams", "ControlRateParams", "RateSetting", "rate_online", "rate_setting",
            "design_settings", "MyoLegParams", "MyoLegSettleParams", "MyoLegStanceParams", "MyoLegStudyParams",
            "MyoLegBodyChangeParams"]

@@ -71,6 +71,9 @@ class DesignParams:
         return (self.run, *self.members)
 
 
+GENERALISATION_EXECUTORS = ("processes", "ray")  # where E9's body states run (dpmpbkit.parallel)
+
+
 @dataclass(frozen=True)
 class GeneralisationParams:
     """E9 (ours): pushes at a grid of body states, trained and not."""
@@ -90,7 +93,8 @@ class GeneralisationParams:
     gate_pulse_rad: float  # validity gate, pulse criterion: the command pulse of the predicted response
     gate_pulse_min_correlation: float  # hold when its correlation with the trained states' response is below
     designs: dict[str, DesignParams]
-    workers: int  # processes running body states in parallel
+    workers: int  # body states run in parallel: processes, or CPUs of a local Ray
+    executor: str  # processes (forked here) | ray (Ray tasks: a local Ray, or the cluster at RAY_ADDRESS)
 
     def __post_init__(self):
         _check(len(self.spine_pitch_deg) > 0 and len(self.ankle_offset_deg) > 0, "spine_pitch_deg",
@@ -109,6 +113,8 @@ class GeneralisationParams:
         _check(-1 <= self.gate_pulse_min_correlation <= 1, "gate_pulse_min_correlation", "must be in [-1, 1]")
         _check(len(self.designs) >= 1, "designs", "needs at least one design")
         _check(self.workers >= 1, "workers", "must be >= 1")
+        _check(self.executor in GENERALISATION_EXECUTORS, "executor", f"unknown executor {self.executor!r}; "
+               f"choose from {GENERALISATION_EXECUTORS}")
 
 
 @dataclass(frozen=True)

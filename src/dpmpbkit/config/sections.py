@@ -7,7 +7,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from .base import COLLECTION_METHODS, ConfigError, _check  # noqa: F401 (ConfigError re-exported)
-from .experiments import (ControlRateParams, DesignParams, DrawnStatesParams, GeneralisationParams, RenderParams,  # noqa: F401
+from .experiments import (GENERALISATION_EXECUTORS, ControlRateParams, DesignParams, DrawnStatesParams, GeneralisationParams, RenderParams,  # noqa: F401
                           ShoeExperimentParams,
                           TrainRunParams)
 

@@ -26,11 +26,9 @@ from ..analysis.metrics import clearly_below, push_metrics
 from ..config import CollectParams, ControlParams, GeneralisationParams, OnlineParams, PushParams
 from ..io import write_json
 from ..loops import push_test
+from ..parallel import ordered_map
 from ..robot import TENSION, BodyState, PlantKind, nearest_state_index
 from ..seeding import stream_seed
-
-_CONTEXT: dict = {}  # what every body state's job needs (set before the worker processes fork)
-
 
 @dataclass
 class GeneralisationResult:
@@ -84,13 +82,12 @@ def online_spread(ends, members: int) -> float:
                           for k in range(members)]))
 
 
-def _state_job(job: tuple[int, float, float]) -> dict:
-    """Everything E9 measures at one body state."""
+def _state_job(c: dict, job: tuple[int, float, float]) -> dict:
+    """Everything E9 measures at one body state; ``c``: what every state's job reads (:func:`run`)."""
     import torch
 
     torch.set_num_threads(1)
     index, spine, offset = job
-    c = _CONTEXT
     plant, collect, push, g = (c[k] for k in ("plant", "collect", "push", "g"))
     body = BodyState(spine, offset, 0.0, collect.shoe)
     trial_seed = stream_seed(c["seed"], "generalisation_push", index)
@@ -173,8 +170,6 @@ def run(seed: int, plant: PlantKind, collect: CollectParams, online: OnlineParam
         control: ControlParams, push: PushParams, generalisation: GeneralisationParams, model_dir: str | Path,
         control_setup_path: str | Path, progress: bool = True) -> GeneralisationResult:
     """E9 on ``plant`` over the grid of ``generalisation``, with the tuned PD of E5 (metrics/control_setup.json)."""
-    import multiprocessing
-
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     g = generalisation
@@ -185,22 +180,12 @@ def run(seed: int, plant: PlantKind, collect: CollectParams, online: OnlineParam
                for name in g.designs}
     baselines = {name: controllers.load(name, params, model_dir, control_setup_path, plant=plant)
                  for name in controllers.BASELINES}
-    _CONTEXT.update(seed=seed, plant=plant, collect=collect, online=online, control=control, push=push,
-                    g=g, designs=designs, baselines=baselines)
+    context = dict(seed=seed, plant=plant, collect=collect, online=online, control=control, push=push,
+                   g=g, designs=designs, baselines=baselines)
     jobs = [(i, sp, off) for i, (sp, off) in enumerate((sp, off) for sp in g.spine_pitch_deg
                                                        for off in g.ankle_offset_deg)]
     bar = tqdm(total=len(jobs), desc="E9 body states", disable=not progress)
-    if g.workers == 1:
-        states = []
-        for job in jobs:
-            states.append(_state_job(job))
-            bar.update(1)
-    else:
-        with multiprocessing.get_context("fork").Pool(g.workers) as pool:
-            states = []
-            for row in pool.imap(_state_job, jobs):  # in order: results do not depend on the worker
-                states.append(row)
-                bar.update(1)
+    states = ordered_map(_state_job, context, jobs, g.executor, g.workers, lambda done: bar.update(1))
     bar.close()
     trained_states = {name: d.trained[0].grid.tolist() for name, d in designs.items()}
     return GeneralisationResult(states, summarise(states), trained_states,
