@@ -524,6 +524,8 @@ stages:
     plots:
       - figures/sim_control_rate.png:
           cache: false
+      - figures/sim_control_rate_pd.png:
+          cache: false
     metrics:
       - metrics/control_rate.json:
           cache: false

@@ -192,6 +192,9 @@ control_rate:                         # E10 (ours): the push of push.* at (0, 0)
   online_buffer_steps: [50, 152, 50, 100]  # N_max = N_batch of the online update: 10 s as at 5 Hz (the first is
                                       #   online.n_max), or 1 s at 50 and 100 Hz, where an update over 10 s does not
                                       #   fit beside the control step in half the period (README, E10)
+  pd_filter_s: 0.066                  # the tuned PD reads z_x averaged over this time, de/dt as its change over it
+                                      #   (at 5 and 15 Hz: one period, the plain PD); raw at 100 Hz, the PD's terms
+                                      #   feed back the CoP's fast response to its own command (report, E10)
 
 render:                               # the clips of a push trial (render stage and command; ours)
   width_px: 400

@@ -100,17 +100,24 @@ def _split_values(text: str) -> list[str]:
 
 
 def _shown(value) -> str:
-    return value if isinstance(value, str) else json.dumps(value, separators=(",", ":"))
+    """A value as a folder name's part: ``{"ours": 0.02}`` -> ``ours:0.02``, ``[1, 2]`` -> ``1,2``."""
+    text = value if isinstance(value, str) else json.dumps(value, separators=(",", ":"))
+    return re.sub(r'["{}\[\] ]', "", text).replace("/", "_")
 
 
 def tasks_of(settings: list[tuple[str, list]], seeds: list[int]) -> list[Task]:
-    """Every variant (the product of the settings' values) × seed."""
+    """Every variant (the product of the settings' values) × seed. A variant is named by the keys
+    given more than one value (all keys if none is): a key of one value is the same in every variant."""
     keys = [k for k, _ in settings]
-    out = []
+    named = [k for k, values in settings if len(values) > 1] or keys
+    out, names = [], set()
     for combo in itertools.product(*[values for _, values in settings]):
         values = tuple(zip(keys, combo))
-        variant = ",".join(f"{k}={_shown(v)}" for k, v in values) or "base"
-        out.extend(Task(variant.replace("/", "_"), values, seed) for seed in seeds)
+        variant = ",".join(f"{k}={_shown(v)}" for k, v in values if k in named) or "base"
+        if variant in names:
+            raise ValueError(f"-S: two variants would share the folder name {variant!r}; give distinct values")
+        names.add(variant)
+        out.extend(Task(variant, values, seed) for seed in seeds)
     return out
 
 

@@ -92,7 +92,7 @@ def pipeline(params_dict, tmp_path_factory):
 def test_every_stage_writes_its_outputs(pipeline):
     for fig in ("sim_collect", "sim_pb_map", "sim_pb", "sim_control1", "sim_control2", "sim_control3",
                 "act_pb", "act_control", "sim_generalisation", "sim_generalisation_nearest", "sim_generalisation_bias",
-                "sim_control_rate"):
+                "sim_control_rate", "sim_control_rate_pd"):
         assert (pipeline / f"figures/{fig}.png").stat().st_size > 5_000, fig
     for run in PARAMS.train_runs:
         assert (pipeline / f"data/models/{run}.pt").exists()

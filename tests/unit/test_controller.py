@@ -105,3 +105,21 @@ def test_pd_commands_against_the_zmp_error():
     pd.reset(np.zeros(2))
     pd.act(np.array([0.0, 0.0]))
     assert pd.act(np.array([0.02, 0.0])) == pytest.approx(-0.1 * 0.02 / 0.2)
+
+
+def test_the_pds_filter_averages_the_last_periods_and_differences_the_averages():
+    from dpmpbkit.control import pd_filter_steps
+
+    assert [pd_filter_steps(0.066, t) for t in (0.2, 0.066, 0.02, 0.01)] == [1, 1, 3, 7]
+    errors = [0.0, 0.01, 0.02, 0.04, 0.03, 0.05]
+    plain, filtered = PDController(0.5, 0.1, 0.01), PDController(0.5, 0.1, 0.01, filter_steps=3)
+    for pd in (plain, filtered):
+        pd.reset(np.zeros(2))
+        for e in errors[:-1]:
+            pd.record(np.array([e, 0.0]), 0.0)
+    u_plain, u_filtered = plain.act(np.array([errors[-1], 0.0])), filtered.act(np.array([errors[-1], 0.0]))
+    assert u_plain == pytest.approx(-(0.5 * 0.05 + 0.1 * (0.05 - 0.03) / 0.01))
+    mean_now, mean_before = np.mean(errors[3:]), np.mean(errors[:3])
+    assert u_filtered == pytest.approx(-(0.5 * mean_now + 0.1 * (mean_now - mean_before) / (3 * 0.01)))
+    with pytest.raises(ValueError, match="filter_steps"):
+        PDController(0.5, 0.1, 0.01, filter_steps=0)

@@ -9,9 +9,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-LABELS = {"none": r"None ($\theta^{ref}$ = 0)", "pd_tuned": "PD tuned at this rate", "dpmpb": "DPMPB, the paper's $N_{step}$",
-          "dpmpb_long": "DPMPB, long horizon"}
-COLORS = {"none": "0.45", "pd_tuned": "tab:green", "dpmpb": "tab:blue", "dpmpb_long": "tab:red"}
+LABELS = {"none": r"None ($\theta^{ref}$ = 0)", "pd_tuned": "PD tuned at this rate", "pd_tuned_raw": "its gains, z_x read raw",
+          "dpmpb": "DPMPB, the paper's $N_{step}$", "dpmpb_long": "DPMPB, long horizon"}
+COLORS = {"none": "0.45", "pd_tuned": "tab:green", "pd_tuned_raw": "tab:orange", "dpmpb": "tab:blue",
+          "dpmpb_long": "tab:red"}
 
 
 def _label(run: str, row: dict) -> str:
@@ -76,4 +77,40 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
     trials = rates[names[0]]["runs"]["none"]["trials"]
     ax.set_title(rf"$E_z$ as a time integral ({trials} trials, mean ± sd; × a fall)", fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
+    return fig
+
+
+def plot_pd_rates(rates: dict[str, dict], traces: dict[str, dict[str, np.ndarray]],
+                  commands: dict[str, dict[str, np.ndarray]], shown_s: float = 3.0):
+    """Per rate (columns): z_x − offset (top, every 10 ms) and theta_ref (bottom, held over each control
+    period) of trial 1 after the push, for the tuned PD reading z_x through its filter and, where the
+    filter is longer than a period, the same gains reading z_x raw; the first ``shown_s`` seconds."""
+    names = list(rates)
+    fig, axes = plt.subplots(2, len(names), figsize=(2.3 * len(names) + 0.6, 4.4), sharex=True, sharey="row",
+                             layout="constrained", squeeze=False)
+    for j, name in enumerate(names):
+        row = rates[name]
+        period = row["period_s"]
+        for run in ("pd_tuned", "pd_tuned_raw"):
+            if run not in commands[name]:
+                continue
+            z = traces[name][run]
+            n = min(len(z), int(round(shown_s / 0.01)))
+            style = dict(color=COLORS[run], lw=1.0, ls="-" if run == "pd_tuned" else "--")
+            axes[0, j].plot(np.arange(n) * 0.01, z[:n] * 100, **style)
+            u = np.asarray(commands[name][run], dtype=float)
+            k = min(len(u), int(round(shown_s / period)))
+            axes[1, j].step(np.arange(k + 1) * period, np.append(u[:k], u[k - 1]) * 1e3, where="post",
+                            label=LABELS[run] + (f", z_x over {row['pd_tuned']['filter_steps']} period(s)"
+                                                 if run == "pd_tuned" else ""), **style)
+        gains = row["pd_tuned"]
+        axes[0, j].set_title(f"{row['rate_hz']:.3g} Hz: $K_P$ {gains['kp']:+.2g}, $K_D$ {gains['kd']:+.2g}", fontsize=8.5)
+        for ax in axes[:, j]:
+            ax.axhline(0.0, color="0.8", lw=0.6)
+            ax.tick_params(labelsize=7.5)
+        axes[1, j].set_xlabel("time after the push starts [s]", fontsize=8)
+        axes[1, j].legend(fontsize=6.5, loc="lower right")
+    axes[0, 0].set_ylabel(r"$z_x$ − offset [cm]", fontsize=8)
+    axes[1, 0].set_ylabel(r"$\theta^{ref}$ [mrad]", fontsize=8)
+    fig.suptitle("The tuned PD at each rate, trial 1: z_x filtered (solid) and raw (dashed)", fontsize=9)
     return fig

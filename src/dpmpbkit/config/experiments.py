@@ -169,6 +169,7 @@ class ControlRateParams:
     train_epochs: tuple[int, ...]  # per period: training epochs of that rate's model
     online_repeats: int  # per rate: online adaptations from p = 0 at the push's body state, different seeds
     online_buffer_steps: tuple[int, ...]  # per period: N_max = N_batch of the online update (samples)
+    pd_filter_s: float  # the tuned PD reads z_x averaged over this time at every rate (control.pd_filter_steps)
 
     def __post_init__(self):
         _check(len(self.periods_s) >= 1, "periods_s", "needs at least one period")
@@ -179,3 +180,4 @@ class ControlRateParams:
             _check(all(n >= least for n in getattr(self, name)), name, f"must be >= {least}")
         _check(self.trials >= 1, "trials", "must be >= 1")
         _check(self.online_repeats >= 1, "online_repeats", "must be >= 1")
+        _check(self.pd_filter_s > 0, "pd_filter_s", "must be > 0")

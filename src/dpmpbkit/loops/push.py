@@ -134,8 +134,9 @@ def push_test(
 
 
 def tune_pd(plant: PlantKind, push: PushParams, body: BodyState, seed: int,
-            progress: bool = True) -> dict:
-    """The strongest PD we can honestly make: grid search of (K_P, K_D) on push trials of their own seed.
+            progress: bool = True, filter_steps: int = 1) -> dict:
+    """The strongest PD we can honestly make: grid search of (K_P, K_D) on push trials of their own seed,
+    the PD reading z_x through its filter of ``filter_steps`` periods (:class:`PDController`).
 
     Returns the best gains (fewest falls, then lowest mean E_z) and the table of every pair.
     """
@@ -145,8 +146,8 @@ def tune_pd(plant: PlantKind, push: PushParams, body: BodyState, seed: int,
     table = []
     for kp, kd in tqdm(list(itertools.product(push.pd_tuning_kp, push.pd_tuning_kd)), desc="tune PD",
                        disable=not progress):
-        rec = push_test(plant, push, body, lambda: PDController(kp, kd, period), push.force_n,
-                        push.pd_tuning_trials, push.steps, seed)
+        rec = push_test(plant, push, body, lambda: PDController(kp, kd, period, filter_steps=filter_steps),
+                        push.force_n, push.pd_tuning_trials, push.steps, seed)
         table.append({"kp": kp, "kd": kd, "E_z": float(zmp_error(rec.s, rec.z_offset, rec.fall_step).mean()),
                       "falls": rec.falls})
     best = min(table, key=lambda r: (r["falls"], r["E_z"]))

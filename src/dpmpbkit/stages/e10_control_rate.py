@@ -8,7 +8,9 @@ rate. At every period of ``control_rate.periods_s`` the study keeps its seconds
 changing as fast per second as at the base rate, a Proposed model trained on it (windows
 of the same seconds; the base rate reuses E1/E2's data and model), and the push of
 ``push.*`` at (0, 0) on seeded trials met by every controller of that rate: None, a PD
-tuned at that rate (E5's grid search; the base rate reuses E5's), and DPMPB with the
+tuned at that rate (E5's grid search; the base rate reuses E5's) reading z_x through a filter
+of ``pd_filter_s`` (one period at 5 and 15 Hz), the same gains read raw where the filter is
+longer than a period (``pd_tuned_raw``: the plain PD), and DPMPB with the
 trained p of (0, 0) at N_step = 6 and at the long horizon. E_z is compared as the time
 integral of |z_x - z_x offset| (m s); at the base rate the paper's per-step sum is E5's.
 The controller's wall time per step at each setting is a benchmark
@@ -26,7 +28,7 @@ import numpy as np
 from ..analysis.metrics import ZMP_BOUND_M, clearly_below, push_metrics
 from ..config import (CollectParams, ControlParams, ControlRateParams, OnlineParams, PushParams, RateSetting, RobotParams,
                       ShoeParams, TrainParams, rate_online, rate_setting)
-from ..control import HoldController, PDController, dpmpb_controller_factory
+from ..control import HoldController, PDController, dpmpb_controller_factory, pd_filter_steps
 from ..io import read_json, write_json
 from ..loops import online_end_points, push_test, tune_pd
 from ..model import OnlinePBAdapter, TrainedModel
@@ -70,6 +72,7 @@ def integral_zmp_error(traces: list, standing_s: float, after_s: float) -> np.nd
 class ControlRateResult:
     rates: dict[str, dict]  # rate name -> period, horizons, tuned gains, per controller metrics
     traces: dict[str, dict[str, np.ndarray]]  # rate name -> controller -> z_x - offset every 10 ms, trial 1
+    commands: dict[str, dict[str, np.ndarray]]  # rate name -> PD run -> theta_ref every control period, trial 1
     summary: dict
 
 
@@ -86,18 +89,22 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
     torch.set_num_threads(1)
     model_paths = [Path(model_dir) / f"{'proposed' if i == 0 else rate_model_run(p)}.pt" for i, p in enumerate(rate.periods_s)]
     body = BodyState(push.body_state_deg[0], push.body_state_deg[1], 0.0, collect_params.shoe)
-    rates, traces = {}, {}
+    rates, traces, commands = {}, {}, {}
     for index, path in enumerate(tqdm(model_paths, desc="E10 control rates", disable=not progress)):
         setting = rate_setting(index, robot, collect_params, train, push, rate)
         name, period = rate_name(setting.period_s), setting.period_s
+        n_filter = pd_filter_steps(rate.pd_filter_s, period)
         if index == 0:
             tuned = read_json(control_setup_path)["pd_tuned"]
         else:
             tuned = tune_pd(humanoid_kind(setting.robot, shoes), setting.push, body, stream_seed(seed, "rate_pd_tuning", index),
-                            progress=False)
+                            progress=False, filter_steps=n_filter)
         trained = TrainedModel.load(path, ROBOT_NAME, period)
         pb = trained.pb_of(body)
-        controllers = {"none": HoldController, "pd_tuned": lambda: PDController(tuned["kp"], tuned["kd"], period)}
+        controllers = {"none": HoldController,
+                       "pd_tuned": lambda n=n_filter: PDController(tuned["kp"], tuned["kd"], period, filter_steps=n)}
+        if n_filter > 1:  # the same gains on z_x read raw: the plain PD of one period's difference
+            controllers["pd_tuned_raw"] = lambda: PDController(tuned["kp"], tuned["kd"], period)
         horizons = {"dpmpb": control.n_step}  # the paper's N_step, and the long horizon where it differs
         if setting.long_horizon_steps != control.n_step:
             horizons["dpmpb_long"] = setting.long_horizon_steps
@@ -106,8 +113,8 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
                                                              dataclasses.replace(control, n_step=n_step))
         trial_seed = stream_seed(seed, "push_trials") if index == 0 else stream_seed(seed, "rate_push", index)
         row = {"period_s": period, "rate_hz": 1.0 / period, "horizons": horizons,
-               "pd_tuned": {"kp": tuned["kp"], "kd": tuned["kd"]}, "runs": {}}
-        traces[name] = {}
+               "pd_tuned": {"kp": tuned["kp"], "kd": tuned["kd"], "filter_steps": n_filter}, "runs": {}}
+        traces[name], commands[name] = {}, {}
         for run_name, factory in controllers.items():
             fine = _FineZmp(int(round(MEASURE_PERIOD_S / robot.timestep_s)))
             rec = push_test(humanoid_kind(setting.robot, shoes), setting.push, body, factory, push.force_n, setting.push.trials,
@@ -120,10 +127,12 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
             first = np.asarray(fine.traces[0], dtype=float)
             n_stand = int(round(standing_s / MEASURE_PERIOD_S))
             traces[name][run_name] = first[n_stand:] - first[:n_stand].mean()
+            if run_name.startswith("pd"):
+                commands[name][run_name] = rec.u[0]
         row["online"] = online_check(trained, setting, rate_online(index, online, rate), shoes, body,
                                      seed, index, rate.online_repeats)
         rates[name] = row
-    return ControlRateResult(rates, traces, summarise(rates))
+    return ControlRateResult(rates, traces, commands, summarise(rates))
 
 
 def online_check(trained, setting: RateSetting, online: OnlineParams, shoes: dict[str, ShoeParams], body: BodyState,
@@ -162,17 +171,25 @@ def summarise(rates: dict[str, dict]) -> dict:
                                                           "E_z_integral_ms"),
         "fastest_pd_clearly_below_base": clearly_below(fast["runs"]["pd_tuned"], base["runs"]["pd_tuned"],
                                                        "E_z_integral_ms"),
+        # issue 36: the tuned PD at each rate at least as good as at the next slower rate (not clearly worse)
+        "pd_not_clearly_worse_than_slower_rate": {
+            n: not clearly_below(rates[slower]["runs"]["pd_tuned"], rates[n]["runs"]["pd_tuned"], "E_z_integral_ms")
+            for slower, n in zip(names, names[1:])},
     }
 
 
 def figures(result: ControlRateResult) -> dict:
-    from ..analysis.plotting_rate import plot_control_rate
+    from ..analysis.plotting_rate import plot_control_rate, plot_pd_rates
 
-    return {"sim_control_rate": plot_control_rate(result.rates, result.traces)}
+    return {"sim_control_rate": plot_control_rate(result.rates, result.traces),
+            "sim_control_rate_pd": plot_pd_rates(result.rates, result.traces, result.commands)}
 
 
-def save(result: ControlRateResult, metrics_path: str | Path, figure_path: str | Path) -> None:
+def save(result: ControlRateResult, metrics_path: str | Path, figure_path: str | Path, pd_figure_path: str | Path) -> None:
+    """The metrics, E10's figure and the tuned PD's traces at every rate (filtered and raw)."""
     from ..analysis.plotting import save_figure
 
     write_json(metrics_path, {"rates": result.rates, "summary": result.summary})
-    save_figure(figures(result)["sim_control_rate"], figure_path)
+    figs = figures(result)
+    save_figure(figs["sim_control_rate"], figure_path)
+    save_figure(figs["sim_control_rate_pd"], pd_figure_path)
