@@ -81,12 +81,13 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
 
 
 def plot_pd_rates(rates: dict[str, dict], traces: dict[str, dict[str, np.ndarray]],
-                  commands: dict[str, dict[str, np.ndarray]], shown_s: float = 3.0):
-    """Per rate (columns): z_x − offset (top, every 10 ms) and theta_ref (bottom, held over each control
+                  commands: dict[str, dict[str, np.ndarray]], steps: dict[str, np.ndarray], shown_s: float = 3.0):
+    """Per rate (columns): z_x − offset (top, every 10 ms) and theta_ref (middle, held over each control
     period) of trial 1 after the push, for the tuned PD reading z_x through its filter and, where the
-    filter is longer than a period, the same gains reading z_x raw; the first ``shown_s`` seconds."""
+    filter is longer than a period, the same gains reading z_x raw; the first ``shown_s`` seconds.
+    Bottom: z_x after a step of theta_ref from standing (the plant at that period, no controller)."""
     names = list(rates)
-    fig, axes = plt.subplots(2, len(names), figsize=(2.3 * len(names) + 0.6, 4.4), sharex=True, sharey="row",
+    fig, axes = plt.subplots(3, len(names), figsize=(2.3 * len(names) + 0.6, 6.2), sharey="row",
                              layout="constrained", squeeze=False)
     for j, name in enumerate(names):
         row = rates[name]
@@ -110,7 +111,16 @@ def plot_pd_rates(rates: dict[str, dict], traces: dict[str, dict[str, np.ndarray
             ax.tick_params(labelsize=7.5)
         axes[1, j].set_xlabel("time after the push starts [s]", fontsize=8)
         axes[1, j].legend(fontsize=6.5, loc="lower right")
+        axes[1, j].sharex(axes[0, j])
+        step = rates[name]["step_response"]
+        axes[2, j].plot(np.arange(1, len(steps[name]) + 1) * 0.01, steps[name] * 100, color="0.2", lw=1.0)
+        axes[2, j].axhline(0.0, color="0.8", lw=0.6)
+        axes[2, j].set_title(f"servo ramp {step['servo_ramp_s'] * 1e3:.0f} ms: dip {step['dip_m'] * 100:.1f} cm "
+                             f"at {step['dip_s'] * 1e3:.0f} ms", fontsize=7.5)
+        axes[2, j].set_xlabel(rf"time after $\theta^{{ref}}$ steps by {step['step_rad'] * 1e3:.0f} mrad [s]", fontsize=8)
+        axes[2, j].tick_params(labelsize=7.5)
     axes[0, 0].set_ylabel(r"$z_x$ − offset [cm]", fontsize=8)
     axes[1, 0].set_ylabel(r"$\theta^{ref}$ [mrad]", fontsize=8)
+    axes[2, 0].set_ylabel(r"$z_x$ after a step [cm]", fontsize=8)
     fig.suptitle("The tuned PD at each rate, trial 1: z_x filtered (solid) and raw (dashed)", fontsize=9)
     return fig

@@ -68,11 +68,34 @@ def integral_zmp_error(traces: list, standing_s: float, after_s: float) -> np.nd
     return np.array(out)
 
 
+STEP_RAD = 0.005  # the command step of the step response (theta_ref, from standing at 0)
+STEP_SHOWN_S = 1.0
+
+
+def step_response(setting: RateSetting, shoes: dict[str, ShoeParams], body: BodyState, seed: int) -> np.ndarray:
+    """z_x - its standing mean (m), every MEASURE_PERIOD_S for STEP_SHOWN_S after theta_ref steps from 0
+    to STEP_RAD at this rate's control period (the servo's ramp as the plant makes it at that period)."""
+    humanoid = humanoid_kind(setting.robot, shoes)(body, seed)
+    trace: list = []
+    humanoid.frame_every_steps = int(round(MEASURE_PERIOD_S / setting.robot.timestep_s))
+    humanoid.frame_hook = lambda: trace.append(float(humanoid.zmp_true()[0]))
+    humanoid.reset()
+    steps = int(round(STEP_SHOWN_S / setting.period_s))
+    for _ in range(steps):
+        humanoid.step(0.0)
+    standing = len(trace)
+    for _ in range(steps):
+        humanoid.step(STEP_RAD)
+    z = np.asarray(trace, dtype=float)
+    return z[standing:] - z[standing - int(round(0.2 / MEASURE_PERIOD_S)):standing].mean()
+
+
 @dataclass
 class ControlRateResult:
     rates: dict[str, dict]  # rate name -> period, horizons, tuned gains, per controller metrics
     traces: dict[str, dict[str, np.ndarray]]  # rate name -> controller -> z_x - offset every 10 ms, trial 1
     commands: dict[str, dict[str, np.ndarray]]  # rate name -> PD run -> theta_ref every control period, trial 1
+    steps: dict[str, np.ndarray]  # rate name -> z_x after a STEP_RAD command step, every 10 ms (step_response)
     summary: dict
 
 
@@ -89,7 +112,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
     torch.set_num_threads(1)
     model_paths = [Path(model_dir) / f"{'proposed' if i == 0 else rate_model_run(p)}.pt" for i, p in enumerate(rate.periods_s)]
     body = BodyState(push.body_state_deg[0], push.body_state_deg[1], 0.0, collect_params.shoe)
-    rates, traces, commands = {}, {}, {}
+    rates, traces, commands, steps = {}, {}, {}, {}
     for index, path in enumerate(tqdm(model_paths, desc="E10 control rates", disable=not progress)):
         setting = rate_setting(index, robot, collect_params, train, push, rate)
         name, period = rate_name(setting.period_s), setting.period_s
@@ -129,10 +152,16 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
             traces[name][run_name] = first[n_stand:] - first[:n_stand].mean()
             if run_name.startswith("pd"):
                 commands[name][run_name] = rec.u[0]
+        steps[name] = step_response(setting, shoes, body, stream_seed(seed, "rate_step_response", index))
+        first_s = int(round(0.2 / MEASURE_PERIOD_S))  # the dip the wrong way, within 0.2 s of the step
+        row["step_response"] = {"step_rad": STEP_RAD, "dip_m": float(steps[name][:first_s].min()),
+                                "dip_s": float((np.argmin(steps[name][:first_s]) + 1) * MEASURE_PERIOD_S),
+                                "after_1s_m": float(steps[name][-1]),
+                                "servo_ramp_s": min(setting.robot.command_ramp_s, period)}
         row["online"] = online_check(trained, setting, rate_online(index, online, rate), shoes, body,
                                      seed, index, rate.online_repeats)
         rates[name] = row
-    return ControlRateResult(rates, traces, commands, summarise(rates))
+    return ControlRateResult(rates, traces, commands, steps, summarise(rates))
 
 
 def online_check(trained, setting: RateSetting, online: OnlineParams, shoes: dict[str, ShoeParams], body: BodyState,
@@ -182,7 +211,7 @@ def figures(result: ControlRateResult) -> dict:
     from ..analysis.plotting_rate import plot_control_rate, plot_pd_rates
 
     return {"sim_control_rate": plot_control_rate(result.rates, result.traces),
-            "sim_control_rate_pd": plot_pd_rates(result.rates, result.traces, result.commands)}
+            "sim_control_rate_pd": plot_pd_rates(result.rates, result.traces, result.commands, result.steps)}
 
 
 def save(result: ControlRateResult, metrics_path: str | Path, figure_path: str | Path, pd_figure_path: str | Path) -> None:
