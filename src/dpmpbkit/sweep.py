@@ -172,9 +172,12 @@ def prepare_copy(root: Path, files: list[str], copy: Path, task: Task) -> None:
     """``copy`` holds the project's files with the task's params, as a git + DVC repository of its
     own. A copy made before gets only the keyed files: its own dvc.lock and outputs stay, so DVC
     runs again only what changed."""
-    fresh = not copy.exists()
+    made = copy / ".dvc" / "tmp" / "sweep-copy-made"  # a copy whose first, whole copy was interrupted is made again
+    fresh = not made.exists()
     copy.mkdir(parents=True, exist_ok=True)
     for f in files if fresh else keyed_files(root, files):
+        if not (root / f).is_file():  # an output the project's own run is making again: the copy makes its own
+            continue
         dst = copy / f
         dst.parent.mkdir(parents=True, exist_ok=True)
         if not dst.exists() or dst.read_bytes() != (root / f).read_bytes():
@@ -190,6 +193,8 @@ def prepare_copy(root: Path, files: list[str], copy: Path, task: Task) -> None:
     (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     if not (copy / ".git").exists():
         subprocess.run(["git", "init", "-q"], cwd=copy, check=True)
+    made.parent.mkdir(parents=True, exist_ok=True)
+    made.touch()
     # the project's DVC cache, run-cache included: a stage run before with the same code, deps and params
     # (by the project, or by another task: the other variants' unchanged upstream stages) is restored, not run
     (copy / ".dvc" / "config.local").write_text(f"[cache]\n    dir = {(root / '.dvc' / 'cache').resolve()}\n")
@@ -212,13 +217,9 @@ def _ancestors(copy: Path, stages: list[str] | None, env: dict) -> list[str]:
 def metric_files(copy: Path, stages: list[str]) -> dict[str, str]:
     """The metric files (json under metrics/) that ``stages`` write, by path under metrics/, as text."""
     lock = yaml.safe_load((copy / "dvc.lock").read_text())["stages"]
-    out = {}
-    for stage in stages:
-        for entry in lock.get(stage, {}).get("outs", []):
-            path = Path(entry["path"])
-            if path.parts[:1] == ("metrics",) and path.suffix == ".json":
-                out[str(path.relative_to("metrics"))] = (copy / path).read_text()
-    return out
+    paths = [Path(entry["path"]) for stage in stages for entry in lock.get(stage, {}).get("outs", [])]
+    return {str(path.relative_to("metrics")): (copy / path).read_text() for path in paths
+            if path.parts[:1] == ("metrics",) and path.suffix == ".json"}
 
 
 def stage_counts(log: str) -> dict[str, int]:

@@ -146,7 +146,8 @@ def test_a_worker_lost_mid_sweep_is_retried_or_named_and_the_others_are_kept(pro
                PYTHONPATH=str(project / "src"))
     run = subprocess.Popen([sys.executable, "-m", "dpmpbkit", "sweep", "lost_worker", "-S",
                             "collect.steps_per_state=10,12", "--seeds", "0", "--stages", "collect_summary",
-                            "--executor", "ray", "--jobs", "2"], cwd=project, env=env, stdout=subprocess.PIPE,
+                            "--executor", "ray", "--jobs", "2", "--no-run-cache"],  # mid-run when killed
+                           cwd=project, env=env, stdout=subprocess.PIPE,
                            stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120

@@ -84,3 +84,18 @@ def test_the_files_reusers_look_for_are_there():
     citation = (ROOT / "CITATION.cff").read_text()
     assert "10.1109/IROS47612.2022.9981051" in citation and "Kawaharazuka" in citation and "cff-version" in citation
     assert (ROOT / "CHANGELOG.md").read_text().startswith("# Changelog")
+
+
+def test_an_ablation_table_gives_mean_and_se_over_seeds_and_names_the_gaps_beyond_two_se(tmp_path):
+    folder = tmp_path / "ablations" / "toy"
+    values = {"a=1": [1.0, 1.1, 0.9], "a=2": [2.0, 2.1, 1.9], "a=3": [1.05, 0.95, 1.2]}
+    for variant, seeds in values.items():
+        for s, v in enumerate(seeds):
+            (folder / variant / f"seed-{s}").mkdir(parents=True)
+            (folder / variant / f"seed-{s}" / "x.json").write_text(json.dumps({"e": v}))
+    (folder / "manifest.json").write_text(json.dumps({
+        "command": "python -m dpmpbkit sweep toy -S a=1,2,3", "report": ["x/e"],
+        "variants": {v: [0, 1, 2] for v in values}}))
+    text = report.ablations_table(tmp_path)
+    assert "| a=2 | 3 | 2 ± 0.058 |" in text, text
+    assert "Against `a=1`, beyond two standard errors over seeds: `a=2` higher on `x/e`." in text

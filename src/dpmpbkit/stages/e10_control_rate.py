@@ -152,7 +152,8 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
             traces[name][run_name] = first[n_stand:] - first[:n_stand].mean()
             if run_name.startswith("pd"):
                 commands[name][run_name] = rec.u[0]
-        steps[name] = step_response(setting, shoes, body, stream_seed(seed, "rate_step_response", index))
+        first_robot = int(np.random.SeedSequence([trial_seed, 0]).spawn(2)[0].generate_state(1)[0])  # as push_test's
+        steps[name] = step_response(setting, shoes, body, first_robot)  # the robot of this rate's first trial
         first_s = int(round(0.2 / MEASURE_PERIOD_S))  # the dip the wrong way, within 0.2 s of the step
         row["step_response"] = {"step_rad": STEP_RAD, "dip_m": float(steps[name][:first_s].min()),
                                 "dip_s": float((np.argmin(steps[name][:first_s]) + 1) * MEASURE_PERIOD_S),

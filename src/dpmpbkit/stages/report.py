@@ -147,7 +147,8 @@ def ablations_table(metrics_dir: Path) -> str:
     """Every committed ablation (``metrics/ablations/<name>/``): its command and, per variant, the
     mean ± standard error over seeds of the values its manifest names (n: the seeds)."""
     root = metrics_dir / ABLATIONS_DIR
-    manifests = sorted(root.glob("*/manifest.json")) if root.is_dir() else []
+    manifests = [m for m in (sorted(root.glob("*/manifest.json")) if root.is_dir() else [])
+                 if json.loads(m.read_text())["variants"]]  # a sweep whose every task failed shows nothing
     if not manifests:
         return ("No ablation has committed metric files yet: an ablation's numbers enter this report only from "
                 "`metrics/ablations/<name>/`, with the command that made them.")
@@ -155,7 +156,7 @@ def ablations_table(metrics_dir: Path) -> str:
     for manifest_path in manifests:
         manifest = json.loads(manifest_path.read_text())
         metrics = Metrics(manifest_path.parent)
-        rows = []
+        rows, stats = [], {}
         for variant, seeds in manifest["variants"].items():
             cells = [variant, len(seeds)]
             for ref in manifest["report"]:
@@ -164,12 +165,27 @@ def ablations_table(metrics_dir: Path) -> str:
                 if len(values) > 1:
                     se = (sum((v - mean) ** 2 for v in values) / (len(values) - 1) / len(values)) ** 0.5
                     cells.append(f"{_g(mean)} ± {_g(se, 2)}")
+                    stats[variant, ref] = (mean, se)
                 else:
                     cells.append(_g(mean))
             rows.append(cells)
         parts.append(f"**{manifest_path.parent.name}** (`{manifest['command']}`)\n\n"
-                     + _table(["variant", "n", *manifest["report"]], rows))
+                     + _table(["variant", "n", *manifest["report"]], rows) + "\n\n" + _gaps(manifest, stats))
     return "\n\n".join(parts)
+
+
+def _gaps(manifest: dict, stats: dict) -> str:
+    """The gaps to the first variant beyond two standard errors of the difference of the means (over seeds)."""
+    first, *others = manifest["variants"]
+    found = []
+    for variant in others:
+        for ref in manifest["report"]:
+            if (variant, ref) in stats and (first, ref) in stats:
+                (m, se), (m0, se0) = stats[variant, ref], stats[first, ref]
+                if abs(m - m0) > 2.0 * (se ** 2 + se0 ** 2) ** 0.5:
+                    found.append(f"`{variant}` {'higher' if m > m0 else 'lower'} on `{ref}`")
+    return (f"Against `{first}`, beyond two standard errors over seeds: "
+            + ("; ".join(found) if found else "no gap") + ".")
 
 
 def run(template_path: str | Path, metrics_dir: str | Path, params_path: str | Path, seed: int, wrong_pb_states_deg,
