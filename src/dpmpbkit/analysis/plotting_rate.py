@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import matplotlib
+import matplotlib.lines
 import matplotlib.ticker
 
 matplotlib.use("Agg")
@@ -87,8 +88,7 @@ def plot_pd_rates(rates: dict[str, dict], traces: dict[str, dict[str, np.ndarray
     filter is longer than a period, the same gains reading z_x raw; the first ``shown_s`` seconds.
     Bottom: z_x after a step of theta_ref from standing (the plant at that period, no controller)."""
     names = list(rates)
-    fig, axes = plt.subplots(3, len(names), figsize=(2.3 * len(names) + 0.6, 6.2), sharey="row",
-                             layout="constrained", squeeze=False)
+    fig, axes = plt.subplots(3, len(names), figsize=(7.0, 6.4), sharey="row", layout="constrained", squeeze=False)
     for j, name in enumerate(names):
         row = rates[name]
         period = row["period_s"]
@@ -101,26 +101,29 @@ def plot_pd_rates(rates: dict[str, dict], traces: dict[str, dict[str, np.ndarray
             axes[0, j].plot(np.arange(n) * 0.01, z[:n] * 100, **style)
             u = np.asarray(commands[name][run], dtype=float)
             k = min(len(u), int(round(shown_s / period)))
-            axes[1, j].step(np.arange(k + 1) * period, np.append(u[:k], u[k - 1]) * 1e3, where="post",
-                            label=LABELS[run] + (f", z_x over {row['pd_tuned']['filter_steps']} period(s)"
-                                                 if run == "pd_tuned" else ""), **style)
+            axes[1, j].step(np.arange(k + 1) * period, np.append(u[:k], u[k - 1]) * 1e3, where="post", **style)
         gains = row["pd_tuned"]
-        axes[0, j].set_title(f"{row['rate_hz']:.3g} Hz: $K_P$ {gains['kp']:+.2g}, $K_D$ {gains['kd']:+.2g}", fontsize=8.5)
+        axes[0, j].set_title(f"{row['rate_hz']:.3g} Hz, z_x over {gains['filter_steps']} period(s)\n"
+                             f"$K_P$ {gains['kp']:+.2g}, $K_D$ {gains['kd']:+.2g}", fontsize=7.5)
         for ax in axes[:, j]:
             ax.axhline(0.0, color="0.8", lw=0.6)
             ax.tick_params(labelsize=7.5)
-        axes[1, j].set_xlabel("time after the push starts [s]", fontsize=8)
-        axes[1, j].legend(fontsize=6.5, loc="lower right")
+        axes[1, j].set_xlabel("after the push [s]", fontsize=7.5)
         axes[1, j].sharex(axes[0, j])
         step = rates[name]["step_response"]
         axes[2, j].plot(np.arange(1, len(steps[name]) + 1) * 0.01, steps[name] * 100, color="0.2", lw=1.0)
         axes[2, j].axhline(0.0, color="0.8", lw=0.6)
-        axes[2, j].set_title(f"servo ramp {step['servo_ramp_s'] * 1e3:.0f} ms: dip {step['dip_m'] * 100:.1f} cm "
+        axes[2, j].set_title(f"ramp {step['servo_ramp_s'] * 1e3:.0f} ms; dip {step['dip_m'] * 100:.1f} cm\n"
                              f"at {step['dip_s'] * 1e3:.0f} ms", fontsize=7.5)
-        axes[2, j].set_xlabel(rf"time after $\theta^{{ref}}$ steps by {step['step_rad'] * 1e3:.0f} mrad [s]", fontsize=8)
+        axes[2, j].set_xlabel(rf"after a {step['step_rad'] * 1e3:.0f} mrad step [s]", fontsize=7.5)
         axes[2, j].tick_params(labelsize=7.5)
     axes[0, 0].set_ylabel(r"$z_x$ − offset [cm]", fontsize=8)
     axes[1, 0].set_ylabel(r"$\theta^{ref}$ [mrad]", fontsize=8)
     axes[2, 0].set_ylabel(r"$z_x$ after a step [cm]", fontsize=8)
-    fig.suptitle("The tuned PD at each rate, trial 1: z_x filtered (solid) and raw (dashed)", fontsize=9)
+    handles = [matplotlib.lines.Line2D([], [], color=COLORS[r], lw=1.0, ls="-" if r == "pd_tuned" else "--",
+                                       label=LABELS[r] + (", z_x through its filter" if r == "pd_tuned" else ""))
+               for r in ("pd_tuned", "pd_tuned_raw")]
+    fig.legend(handles=handles, loc="outside upper center", ncol=2, fontsize=7.5,
+               title="The tuned PD at each rate, trial 1 (top: z_x, middle: its θ^ref); bottom: the plant alone",
+               title_fontsize=8)
     return fig
