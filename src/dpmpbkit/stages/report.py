@@ -147,14 +147,14 @@ def ablations_table(metrics_dir: Path) -> str:
     """Every committed ablation (``metrics/ablations/<name>/``): its command and, per variant, the
     mean ± standard error over seeds of the values its manifest names (n: the seeds)."""
     root = metrics_dir / ABLATIONS_DIR
-    manifests = [m for m in (sorted(root.glob("*/manifest.json")) if root.is_dir() else [])
-                 if json.loads(m.read_text())["variants"]]  # a sweep whose every task failed shows nothing
+    manifests = {path: json.loads(path.read_text())
+                 for path in (sorted(root.glob("*/manifest.json")) if root.is_dir() else [])}
+    manifests = {path: m for path, m in manifests.items() if m["variants"]}  # every task failed: nothing to show
     if not manifests:
         return ("No ablation has committed metric files yet: an ablation's numbers enter this report only from "
                 "`metrics/ablations/<name>/`, with the command that made them.")
     parts = []
-    for manifest_path in manifests:
-        manifest = json.loads(manifest_path.read_text())
+    for manifest_path, manifest in manifests.items():
         metrics = Metrics(manifest_path.parent)
         rows, stats = [], {}
         for variant, seeds in manifest["variants"].items():
