@@ -471,7 +471,8 @@ stages:
         - model
         - train
         - push
-        - control_rate
+        - control_rate.periods_s      # what the model reads of E10's section (rate_setting): not the PD's
+        - control_rate.train_epochs   #   filter nor the trials, whose variants reuse these models
       outs:
         - data/models/rate_${key}.pt
         - outputs/notebooks/10_rate_model_${key}.ipynb

@@ -87,3 +87,33 @@ def test_compiled_loss_is_the_loss(trained):
         preds = rng.normal(size=(9, params.n_step, data.s.shape[1])).astype(np.float32)
         u = rng.normal(size=(9, params.n_step))
         assert np.allclose(ctrl.compiled_loss(preds, u), ctrl.loss(preds.astype(np.float64), u), rtol=1e-12)
+
+
+def test_the_multi_rate_controller_of_one_period_is_the_papers_controller(trained):
+    from dpmpbkit.control import MultiRateController
+
+    p, data, result = trained
+    fast = GradientBalanceController(result.model, result.pb[0], p.control, STATE_LAYOUT)
+    multi = MultiRateController(GradientBalanceController(result.model, result.pb[0], p.control, STATE_LAYOUT), 1)
+    for c in (fast, multi):
+        c.reset(np.zeros(2))
+        c.record(data.s[0, 0], 0.0)
+    assert [fast.act(s) for s in data.s[0, 1:8]] == [multi.act(s) for s in data.s[0, 1:8]]
+
+
+def test_the_multi_rate_controller_steps_its_model_once_per_model_step_on_the_mean_command(trained):
+    from dpmpbkit.control import MultiRateController
+
+    p, data, result = trained
+    inner = GradientBalanceController(result.model, result.pb[0], p.control, STATE_LAYOUT)
+    multi = MultiRateController(inner, 3)
+    multi.reset(np.zeros(2))
+    carried = []
+    real_record = inner.record
+    inner.record = lambda s, u: (carried.append((np.asarray(s).copy(), u)), real_record(s, u))
+    states, commands = data.s[0, :10], []
+    for t, s in enumerate(states):
+        commands.append(multi.act(s))
+    assert len(carried) == 3  # at periods 3, 6 and 9: the blocks 0-2, 3-5 and 6-8
+    for b, (s, u) in enumerate(carried):
+        assert np.array_equal(s, states[3 * b]) and u == pytest.approx(np.mean(commands[3 * b:3 * b + 3]))

@@ -216,3 +216,29 @@ def test_shoes_differ_in_the_zmp_response_to_the_same_push(params):
     within = max(abs(peak["Hard-Bare"] - peak["Hard-White"]), abs(peak["Soft-Pink"] - peak["Soft-Navy"]))
     across = min(abs(peak[h] - peak[s]) for h in ("Hard-Bare", "Hard-White") for s in ("Soft-Pink", "Soft-Navy"))
     assert within < across
+
+
+def test_the_servo_ramps_over_command_ramp_s_at_every_control_rate(params):
+    """A held command is reached along a ramp of command_ramp_s whatever the control period; a new
+    command restarts the ramp from where the servo's target is (not from the last command)."""
+    ramp_s = params.robot.command_ramp_s
+    for period in (0.2, 0.02, 0.01):
+        robot = Humanoid(dataclasses.replace(params.robot, control_period_s=period, settle_s=0.5), params.shoes,
+                         BodyState(0.0, 0.0, 0.0, params.collect.shoe), seed=0)
+        robot.reset()
+        targets = []
+        for _ in range(int(round(0.3 / period))):
+            robot.step(0.01)
+            targets.append(robot.servo.target)
+        reached = next(i for i, t in enumerate(targets) if t == 0.01)
+        assert (reached + 1) * period == pytest.approx(max(ramp_s, period))
+        if period < ramp_s:
+            assert targets[0] == pytest.approx(0.01 * period / ramp_s)  # linear: one period's share
+    robot = Humanoid(dataclasses.replace(params.robot, control_period_s=0.01, settle_s=0.5), params.shoes,
+                     BodyState(0.0, 0.0, 0.0, params.collect.shoe), seed=0)
+    robot.reset()
+    for _ in range(3):
+        robot.step(0.01)
+    halfway = robot.servo.target
+    robot.step(-0.01)  # from 0.003 toward -0.01 over 0.1 s: a tenth of the way in the first 10 ms
+    assert robot.servo.target == pytest.approx(halfway + (-0.01 - halfway) * 0.1)

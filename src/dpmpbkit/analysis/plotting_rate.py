@@ -11,12 +11,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 LABELS = {"none": r"None ($\theta^{ref}$ = 0)", "pd_tuned": "PD tuned at this rate", "pd_tuned_raw": "its gains, z_x read raw",
-          "dpmpb": "DPMPB, the paper's $N_{step}$", "dpmpb_long": "DPMPB, long horizon"}
+          "dpmpb": "DPMPB, the paper's $N_{step}$", "dpmpb_long": "DPMPB, long horizon",
+          "dpmpb_base_model": "DPMPB, the 5 Hz model re-planned every period"}
 COLORS = {"none": "0.45", "pd_tuned": "tab:green", "pd_tuned_raw": "tab:orange", "dpmpb": "tab:blue",
-          "dpmpb_long": "tab:red"}
+          "dpmpb_long": "tab:red", "dpmpb_base_model": "tab:purple"}
 
 
 def _label(run: str, row: dict) -> str:
+    if run == "dpmpb_base_model":
+        m = row["base_model"]
+        return f"DPMPB, model step {m['model_step_s']:.2g} s × {m['n_step']}, re-planned every period"
     if run.startswith("dpmpb"):
         n = row["horizons"][run]
         return f"DPMPB, $N_{{step}}$ = {n} ({n * row['period_s']:.2g} s)"

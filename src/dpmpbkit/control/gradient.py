@@ -77,13 +77,19 @@ class GradientBalanceController:
 
     def act(self, s) -> float:
         """Choose theta_ref for the state ``s``."""
-        self._carry()
-        s_n = (np.asarray(s, dtype=np.float64) - self.s_mean) / self.s_std
-        init = np.concatenate([self.u_seq_n[1:], self.u_seq_n[-1:]])
-        self.u_seq_n, self.last_loss, self.last_init_loss = self.optimise(s_n, init)
-        u = float(self.u_seq_n[0] * self.u_std + self.u_mean)
+        u = self.plan(s)
         self._last = (np.asarray(s, dtype=np.float64), u)
         return u
+
+    def plan(self, s, shift: bool = True) -> float:
+        """theta_ref for the state ``s`` without following it (the LSTM state stays where it is):
+        the warm start is the last u_seq shifted by one model step, or with ``shift=False`` the
+        last u_seq itself (a re-plan within one model step, :class:`MultiRateController`)."""
+        self._carry()
+        s_n = (np.asarray(s, dtype=np.float64) - self.s_mean) / self.s_std
+        init = np.concatenate([self.u_seq_n[1:], self.u_seq_n[-1:]]) if shift else self.u_seq_n
+        self.u_seq_n, self.last_loss, self.last_init_loss = self.optimise(s_n, init)
+        return float(self.u_seq_n[0] * self.u_std + self.u_mean)
 
     def pulse_response(self, s, pulse_rad: float) -> np.ndarray:
         """The model's predicted response of z_x (m, N_step steps) to a one-step pulse of

@@ -28,6 +28,7 @@ from . import kept, mjcf
 from .body_state import BodyState
 from .health import diverged
 from .layout import N_MUSCLES, N_ZMP
+from .servo import CommandRamp
 
 RAMP_CHUNK_STEPS = 10  # physics steps between updates of the muscle targets along a ramp
 MUJOCO_WARNINGS: list[str] = []  # MuJoCo's own warning texts, newest last (kept out of the user's folder)
@@ -94,6 +95,7 @@ class Humanoid:
         self.physics_steps_per_control = robot.physics_steps_per_control
         self.rng = np.random.default_rng(seed)
         self.theta_ref = 0.0
+        self.servo = CommandRamp(int(round(robot.command_ramp_s / robot.timestep_s)), RAMP_CHUNK_STEPS)
         self.time_steps = 0
         self._push_remaining = 0
         self._push_delay = 0
@@ -172,6 +174,7 @@ class Humanoid:
         """Stand the robot up in its body state, let it settle with theta_ref = 0, return s."""
         self.diverged = False
         self.theta_ref = 0.0
+        self.servo.reset()
         self._push_remaining = 0
         self._push_delay = 0
         kept.settle((self.params, self.shoe, self.body_state), self.model, self.data, self._settle)  # all it depends on
@@ -194,20 +197,10 @@ class Humanoid:
         """Hold theta_ref (rad) for one control period; return the new state s."""
         if not math.isfinite(theta_ref):
             raise ValueError(f"theta_ref must be finite, got {theta_ref}")
-        previous, self.theta_ref = self.theta_ref, float(theta_ref)
-        n = self.physics_steps_per_control
-        ramp = min(n, int(round(self.params.command_ramp_s / self.params.timestep_s)))
-        # The muscle-length servo moves its targets to the new command along a ramp, as a
-        # real low-level controller interpolates, instead of jumping in one physics step.
-        chunks = max(1, ramp // RAMP_CHUNK_STEPS)
-        done = 0
-        for j in range(1, chunks + 1):
-            self._set_controls(previous + (self.theta_ref - previous) * j / chunks)
-            k = (ramp * j) // chunks - done
+        self.theta_ref = float(theta_ref)
+        for target, k in self.servo.segments(self.theta_ref, self.physics_steps_per_control):
+            self._set_controls(target)
             self.advance(k)
-            done += k
-        self._set_controls(self.theta_ref)
-        self.advance(n - done)
         self.time_steps += 1
         return self.observe()
 

@@ -28,7 +28,8 @@ import numpy as np
 from ..analysis.metrics import ZMP_BOUND_M, clearly_below, push_metrics
 from ..config import (CollectParams, ControlParams, ControlRateParams, OnlineParams, PushParams, RateSetting, RobotParams,
                       ShoeParams, TrainParams, rate_online, rate_setting)
-from ..control import HoldController, PDController, dpmpb_controller_factory, pd_filter_steps
+from ..control import (HoldController, PDController, dpmpb_controller_factory, multirate_controller_factory,
+                       pd_filter_steps)
 from ..io import read_json, write_json
 from ..loops import online_end_points, push_test, tune_pd
 from ..model import OnlinePBAdapter, TrainedModel
@@ -38,6 +39,7 @@ from ..seeding import stream_seed
 
 
 MEASURE_PERIOD_S = 0.01  # z_x is measured every 10 ms at every control rate, for E_z as a time integral
+BASE_MODEL_RUN = "dpmpb_base_model"  # DPMPB through the base rate's model (its step), re-planned every period
 
 
 class _FineZmp:
@@ -123,6 +125,8 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
             tuned = tune_pd(humanoid_kind(setting.robot, shoes), setting.push, body, stream_seed(seed, "rate_pd_tuning", index),
                             progress=False, filter_steps=n_filter)
         trained = TrainedModel.load(path, ROBOT_NAME, period)
+        if index == 0:
+            base_model = trained  # E2's Proposed model, re-planned at every faster rate (BASE_MODEL_RUN)
         pb = trained.pb_of(body)
         controllers = {"none": HoldController,
                        "pd_tuned": lambda n=n_filter: PDController(tuned["kp"], tuned["kd"], period, filter_steps=n)}
@@ -134,9 +138,15 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
         for run_name, n_step in horizons.items():
             controllers[run_name] = dpmpb_controller_factory(trained.model, pb,
                                                              dataclasses.replace(control, n_step=n_step))
+        model_steps = int(round(rate.periods_s[0] / period))  # the base model's step in this rate's periods
+        if index > 0:  # at 15 Hz 3 periods: 198 ms for the model's 200
+            controllers[BASE_MODEL_RUN] = multirate_controller_factory(base_model.model, base_model.pb_of(body), control,
+                                                                       model_steps)
         trial_seed = stream_seed(seed, "push_trials") if index == 0 else stream_seed(seed, "rate_push", index)
         row = {"period_s": period, "rate_hz": 1.0 / period, "horizons": horizons,
                "pd_tuned": {"kp": tuned["kp"], "kd": tuned["kd"], "filter_steps": n_filter}, "runs": {}}
+        if index > 0:
+            row["base_model"] = {"n_step": control.n_step, "model_steps": model_steps, "model_step_s": model_steps * period}
         traces[name], commands[name] = {}, {}
         for run_name, factory in controllers.items():
             fine = _FineZmp(int(round(MEASURE_PERIOD_S / robot.timestep_s)))
@@ -158,7 +168,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
         row["step_response"] = {"step_rad": STEP_RAD, "dip_m": float(steps[name][:first_s].min()),
                                 "dip_s": float((np.argmin(steps[name][:first_s]) + 1) * MEASURE_PERIOD_S),
                                 "after_1s_m": float(steps[name][-1]),
-                                "servo_ramp_s": min(setting.robot.command_ramp_s, period)}
+                                "servo_ramp_s": setting.robot.command_ramp_s}
         row["online"] = online_check(trained, setting, rate_online(index, online, rate), shoes, body,
                                      seed, index, rate.online_repeats)
         rates[name] = row
