@@ -13,7 +13,8 @@ robot:                                # the simulated humanoid (SPEC section 2)
   muscle_max_tension_n: 1500.0        # pull-only: tension in [0, this]
   muscle_moment_arm_m: 0.07           # radius of the six muscles around each ankle
   target_tension_n: 100.0             # constant target muscle tension (paper: 100 N)
-  command_ramp_s: 0.1                 # the muscle-length servo ramps to a new theta_ref over this time
+  command_ramp_s: 0.1                 # the muscle-length servo ramps to a new theta_ref over this time, at
+                                      #   every control rate (a new command restarts it from the servo's target)
   servo_stiffness_nm_per_rad: 3000.0  # spine and elbow position servos
   servo_damping_nms_per_rad: 100.0
   settle_s: 2.0                       # standing still after every reset
@@ -193,8 +194,7 @@ control_rate:                         # E10 (ours): the push of push.* at (0, 0)
                                       #   online.n_max), or 1 s at 50 and 100 Hz, where an update over 10 s does not
                                       #   fit beside the control step in half the period (README, E10)
   pd_filter_s: 0.066                  # the tuned PD reads z_x averaged over this time, de/dt as its change over it
-                                      #   (at 5 and 15 Hz: one period, the plain PD); raw at 100 Hz, the PD's terms
-                                      #   feed back the CoP's fast response to its own command (report, E10)
+                                      #   (at 5 and 15 Hz: one period, the plain PD; report, E10)
 
 render:                               # the clips of a push trial (render stage and command; ours)
   width_px: 400

@@ -158,9 +158,10 @@ def test_metric_files_have_the_named_keys(pipeline):
     names = [rate_name(p) for p in PARAMS.control_rate.periods_s]
     assert set(rates["rates"]) == set(names) == set(rates["summary"]["E_z_integral_ms"])
     assert set(rates["rates"]["5hz"]["runs"]) == {"none", "pd_tuned", "dpmpb"}  # N_step 3 = the long horizon there
-    assert set(rates["rates"]["100hz"]["runs"]) == {"none", "pd_tuned", "pd_tuned_raw", "dpmpb", "dpmpb_long",
-                                                    "dpmpb_base_model"}  # raw: 7 periods
-    assert rates["rates"]["100hz"]["base_model"]["model_steps"] == 20 and "base_model" not in rates["rates"]["5hz"]
+    assert set(rates["rates"]["100hz"]["runs"]) == {"none", "pd_tuned", "pd_tuned_raw", "dpmpb", "dpmpb_long",  # raw: 7 periods
+                                                    "dpmpb_5hz_model", "dpmpb_15hz_model", "dpmpb_50hz_model"}
+    assert [m["model_steps"] for m in rates["rates"]["100hz"]["replanned"].values()] == [20, 7, 2]  # 15 Hz: 66 ms
+    assert "replanned" not in rates["rates"]["5hz"]
     for row in rates["rates"].values():
         assert row["runs"]["none"]["E_z_integral_ms"] > 0 and row["runs"]["none"]["diverged"] == 0
         # online adaptation at every rate: the buffer of control_rate.online_buffer_steps, p moved somewhere finite

@@ -12,15 +12,18 @@ import numpy as np  # noqa: E402
 
 LABELS = {"none": r"None ($\theta^{ref}$ = 0)", "pd_tuned": "PD tuned at this rate", "pd_tuned_raw": "its gains, z_x read raw",
           "dpmpb": "DPMPB, the paper's $N_{step}$", "dpmpb_long": "DPMPB, long horizon",
-          "dpmpb_base_model": "DPMPB, the 5 Hz model re-planned every period"}
+          "dpmpb_5hz_model": "DPMPB, the 5 Hz model re-planned every period",
+          "dpmpb_15hz_model": "DPMPB, the 15 Hz model re-planned every period",
+          "dpmpb_50hz_model": "DPMPB, the 50 Hz model re-planned every period"}
 COLORS = {"none": "0.45", "pd_tuned": "tab:green", "pd_tuned_raw": "tab:orange", "dpmpb": "tab:blue",
-          "dpmpb_long": "tab:red", "dpmpb_base_model": "tab:purple"}
+          "dpmpb_long": "tab:red", "dpmpb_5hz_model": "tab:purple", "dpmpb_15hz_model": "tab:brown",
+          "dpmpb_50hz_model": "tab:olive"}
 
 
 def _label(run: str, row: dict) -> str:
-    if run == "dpmpb_base_model":
-        m = row["base_model"]
-        return f"DPMPB, model step {m['model_step_s']:.2g} s × {m['n_step']}, re-planned every period"
+    if run in row.get("replanned", {}):
+        m = row["replanned"][run]
+        return f"DPMPB, {1 / m['model_period_s']:.3g} Hz model ({m['model_steps']} periods a step)"
     if run.startswith("dpmpb"):
         n = row["horizons"][run]
         return f"DPMPB, $N_{{step}}$ = {n} ({n * row['period_s']:.2g} s)"
@@ -28,7 +31,8 @@ def _label(run: str, row: dict) -> str:
 
 
 def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.ndarray]]):
-    """Top: z_x - offset after the push (trial 1, measured every 10 ms) per rate and controller. Bottom: the time
+    """Top: z_x - offset after the push (trial 1, measured every 10 ms) per rate, for None, the tuned PD and the
+    best DPMPB run. Bottom: the time
     integral of |z_x - offset| (mean and standard deviation over trials; a cross: a trial
     fell) per controller over the rate, both axes logarithmic."""
     names = list(rates)
@@ -41,8 +45,12 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
         row = rates[name]
         ax = fig.add_subplot(grid[i // cols, i % cols], sharey=first)
         first = first or ax
-        for run, z in traces[name].items():
-            ax.plot(np.arange(len(z)) * 0.01, z * 100, color=COLORS[run], lw=1.0, label=_label(run, row))
+        dpmpb = [r for r in traces[name] if r.startswith("dpmpb")]
+        best = min(dpmpb, key=lambda r: row["runs"][r]["E_z_integral_ms"])  # the others: the panel below
+        for run in ("none", "pd_tuned", best):
+            z = traces[name][run]
+            ax.plot(np.arange(len(z)) * 0.01, z * 100, color=COLORS[run], lw=1.0,
+                    label=("best " if len(dpmpb) > 1 and run == best else "") + _label(run, row))
         ax.axhline(0.0, color="0.8", lw=0.6)
         ax.set_title(f"{row['rate_hz']:.3g} Hz (period {row['period_s'] * 1e3:.0f} ms)", fontsize=9)
         ax.tick_params(labelsize=7.5)
@@ -50,7 +58,7 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
             ax.set_xlabel("time after the push starts [s]", fontsize=8)
         if i % cols == 0:
             ax.set_ylabel(r"$z_x$ − offset [cm]" "\n" r"trial 1, every 10 ms", fontsize=8)
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=6.5, loc="upper right")
     ax = fig.add_subplot(grid[top_rows, :])
     hz = [rates[n]["rate_hz"] for n in names]
     for run in LABELS:
@@ -70,7 +78,7 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
     ax.set_yscale("log")
     values = [r["E_z_integral_ms"] + r["E_z_integral_ms_std"] for n in names for r in rates[n]["runs"].values()]
     ax.set_ylim(min(r["E_z_integral_ms"] for n in names for r in rates[n]["runs"].values()) / 1.3,
-                max(values) * 1.6)  # room above the highest point and its bar: no point at the edge
+                max(values) * 2.6)  # room above the highest point and its bar for the legend
     lo, hi = ax.get_ylim()  # plain numbers (0.05, not 5 x 10^-2) at 1-2-5 steps inside the data's range
     ticks = [v for v in np.outer(10.0 ** np.arange(-3, 2), (1, 2, 3, 5)).ravel() if lo <= v <= hi]
     ax.set_yticks(ticks, [f"{v:g}" for v in ticks])
@@ -81,7 +89,7 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
     ax.set_ylabel(r"$\int |z_x - z_x^{offset}|\,dt$ over 6 s" "\n" r"[m s], log scale", fontsize=8)
     trials = rates[names[0]]["runs"]["none"]["trials"]
     ax.set_title(rf"$E_z$ as a time integral ({trials} trials, mean ± sd; × a fall)", fontsize=9)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=6.5, loc="upper left", ncol=2)
     return fig
 
 

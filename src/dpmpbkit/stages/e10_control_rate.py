@@ -39,7 +39,11 @@ from ..seeding import stream_seed
 
 
 MEASURE_PERIOD_S = 0.01  # z_x is measured every 10 ms at every control rate, for E_z as a time integral
-BASE_MODEL_RUN = "dpmpb_base_model"  # DPMPB through the base rate's model (its step), re-planned every period
+
+
+def replanned_run(model_period_s: float) -> str:
+    """The run of DPMPB through the model of a slower rate (its step), re-planned every period."""
+    return f"dpmpb_{rate_name(model_period_s)}_model"
 
 
 class _FineZmp:
@@ -114,7 +118,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
     torch.set_num_threads(1)
     model_paths = [Path(model_dir) / f"{'proposed' if i == 0 else rate_model_run(p)}.pt" for i, p in enumerate(rate.periods_s)]
     body = BodyState(push.body_state_deg[0], push.body_state_deg[1], 0.0, collect_params.shoe)
-    rates, traces, commands, steps = {}, {}, {}, {}
+    rates, traces, commands, steps, slower = {}, {}, {}, {}, {}
     for index, path in enumerate(tqdm(model_paths, desc="E10 control rates", disable=not progress)):
         setting = rate_setting(index, robot, collect_params, train, push, rate)
         name, period = rate_name(setting.period_s), setting.period_s
@@ -125,8 +129,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
             tuned = tune_pd(humanoid_kind(setting.robot, shoes), setting.push, body, stream_seed(seed, "rate_pd_tuning", index),
                             progress=False, filter_steps=n_filter)
         trained = TrainedModel.load(path, ROBOT_NAME, period)
-        if index == 0:
-            base_model = trained  # E2's Proposed model, re-planned at every faster rate (BASE_MODEL_RUN)
+        slower[period] = trained  # re-planned at every faster rate (replanned_run)
         pb = trained.pb_of(body)
         controllers = {"none": HoldController,
                        "pd_tuned": lambda n=n_filter: PDController(tuned["kp"], tuned["kd"], period, filter_steps=n)}
@@ -138,15 +141,19 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
         for run_name, n_step in horizons.items():
             controllers[run_name] = dpmpb_controller_factory(trained.model, pb,
                                                              dataclasses.replace(control, n_step=n_step))
-        model_steps = int(round(rate.periods_s[0] / period))  # the base model's step in this rate's periods
-        if index > 0:  # at 15 Hz 3 periods: 198 ms for the model's 200
-            controllers[BASE_MODEL_RUN] = multirate_controller_factory(base_model.model, base_model.pb_of(body), control,
-                                                                       model_steps)
+        replanned = {}
+        for model_period, model in slower.items():
+            if model_period > period:  # its step in this rate's periods, to the nearest: 15 Hz's 66 ms is 7 at 100 Hz
+                k = int(round(model_period / period))
+                controllers[replanned_run(model_period)] = multirate_controller_factory(model.model, model.pb_of(body),
+                                                                                        control, k)
+                replanned[replanned_run(model_period)] = {"n_step": control.n_step, "model_steps": k,
+                                                          "model_step_s": k * period, "model_period_s": model_period}
         trial_seed = stream_seed(seed, "push_trials") if index == 0 else stream_seed(seed, "rate_push", index)
         row = {"period_s": period, "rate_hz": 1.0 / period, "horizons": horizons,
                "pd_tuned": {"kp": tuned["kp"], "kd": tuned["kd"], "filter_steps": n_filter}, "runs": {}}
-        if index > 0:
-            row["base_model"] = {"n_step": control.n_step, "model_steps": model_steps, "model_step_s": model_steps * period}
+        if replanned:
+            row["replanned"] = replanned
         traces[name], commands[name] = {}, {}
         for run_name, factory in controllers.items():
             fine = _FineZmp(int(round(MEASURE_PERIOD_S / robot.timestep_s)))
@@ -193,7 +200,7 @@ def online_check(trained, setting: RateSetting, online: OnlineParams, shoes: dic
 
 
 def best_dpmpb(row: dict) -> str:
-    """The DPMPB run of a rate with the lower integral E_z."""
+    """The DPMPB run of a rate (its own model's horizons, slower models re-planned) with the lowest integral E_z."""
     return min((r for r in row["runs"] if r.startswith("dpmpb")), key=lambda r: row["runs"][r]["E_z_integral_ms"])
 
 
@@ -211,6 +218,11 @@ def summarise(rates: dict[str, dict]) -> dict:
                                                           "E_z_integral_ms"),
         "fastest_pd_clearly_below_base": clearly_below(fast["runs"]["pd_tuned"], base["runs"]["pd_tuned"],
                                                        "E_z_integral_ms"),
+        # issue 36: the best DPMPB run against the tuned PD of its rate, either way
+        "best_dpmpb_clearly_below_pd": {n: clearly_below(row["runs"][best_dpmpb(row)], row["runs"]["pd_tuned"],
+                                                         "E_z_integral_ms") for n, row in rates.items()},
+        "best_dpmpb_clearly_above_pd": {n: clearly_below(row["runs"]["pd_tuned"], row["runs"][best_dpmpb(row)],
+                                                         "E_z_integral_ms") for n, row in rates.items()},
         # issue 36: the tuned PD at each rate at least as good as at the next slower rate (not clearly worse)
         "pd_not_clearly_worse_than_slower_rate": {
             n: not clearly_below(rates[slower]["runs"]["pd_tuned"], rates[n]["runs"]["pd_tuned"], "E_z_integral_ms")
