@@ -100,9 +100,10 @@ def _split_values(text: str) -> list[str]:
 
 
 def _shown(value) -> str:
-    """A value as a folder name's part: ``{"ours": 0.02}`` -> ``ours:0.02``, ``[1, 2]`` -> ``1,2``."""
+    """A value as a folder name's part: ``{"ours": 0.02}`` -> ``ours_0.02``, ``[1, 2]`` -> ``1,2`` (no ``:``,
+    which would split the copy's src on PYTHONPATH)."""
     text = value if isinstance(value, str) else json.dumps(value, separators=(",", ":"))
-    return re.sub(r'["{}\[\] ]', "", text).replace("/", "_")
+    return re.sub(r'["{}\[\] ]', "", text).replace("/", "_").replace(":", "_")
 
 
 def tasks_of(settings: list[tuple[str, list]], seeds: list[int]) -> list[Task]:

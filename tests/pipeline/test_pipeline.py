@@ -160,7 +160,8 @@ def test_metric_files_have_the_named_keys(pipeline):
     assert set(rates["rates"]["5hz"]["runs"]) == {"none", "pd_tuned", "dpmpb"}  # N_step 3 = the long horizon there
     assert set(rates["rates"]["100hz"]["runs"]) == {"none", "pd_tuned", "pd_tuned_raw", "dpmpb", "dpmpb_long",  # raw: 7 periods
                                                     "dpmpb_5hz_model", "dpmpb_15hz_model", "dpmpb_50hz_model"}
-    assert [m["model_steps"] for m in rates["rates"]["100hz"]["replanned"].values()] == [20, 7, 2]  # 15 Hz: 66 ms
+    steps = {run: m["model_steps"] for run, m in rates["rates"]["100hz"]["replanned"].items()}
+    assert steps == {"dpmpb_5hz_model": 20, "dpmpb_15hz_model": 7, "dpmpb_50hz_model": 2}  # 15 Hz: 66 ms
     assert "replanned" not in rates["rates"]["5hz"]
     for row in rates["rates"].values():
         assert row["runs"]["none"]["E_z_integral_ms"] > 0 and row["runs"]["none"]["diverged"] == 0

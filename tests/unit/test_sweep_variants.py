@@ -11,10 +11,10 @@ def test_variants_are_the_product_named_by_the_keys_that_vary():
     tasks = tasks_of(settings, [0, 1])
     assert len(tasks) == 8 and {t.seed for t in tasks} == {0, 1}
     assert sorted({t.variant for t in tasks}) == [
-        "control.n_epoch=1,generalisation.online_pb_prior=ours:0",
-        "control.n_epoch=1,generalisation.online_pb_prior=ours:0.02",
-        "control.n_epoch=3,generalisation.online_pb_prior=ours:0",
-        "control.n_epoch=3,generalisation.online_pb_prior=ours:0.02"]
+        "control.n_epoch=1,generalisation.online_pb_prior=ours_0",
+        "control.n_epoch=1,generalisation.online_pb_prior=ours_0.02",
+        "control.n_epoch=3,generalisation.online_pb_prior=ours_0",
+        "control.n_epoch=3,generalisation.online_pb_prior=ours_0.02"]
     assert all(dict(t.values)["generalisation.trials"] == 2 for t in tasks)  # in every variant, not in its name
     assert dict(tasks[0].values)["generalisation.online_pb_prior"] == {"ours": 0}
 

@@ -10,8 +10,10 @@ of the same seconds; the base rate reuses E1/E2's data and model), and the push 
 ``push.*`` at (0, 0) on seeded trials met by every controller of that rate: None, a PD
 tuned at that rate (E5's grid search; the base rate reuses E5's) reading z_x through a filter
 of ``pd_filter_s`` (one period at 5 and 15 Hz), the same gains read raw where the filter is
-longer than a period (``pd_tuned_raw``: the plain PD), and DPMPB with the
-trained p of (0, 0) at N_step = 6 and at the long horizon. E_z is compared as the time
+longer than a period (``pd_tuned_raw``: the plain PD), DPMPB through the rate's model with the
+trained p of (0, 0) at N_step = 6 and at the long horizon, and DPMPB through each slower rate's
+model re-planned every period (:func:`replanned_run`, :class:`~dpmpbkit.control.MultiRateController`).
+The servo ramps alike at every rate (:class:`~dpmpbkit.robot.servo.CommandRamp`). E_z is compared as the time
 integral of |z_x - z_x offset| (m s); at the base rate the paper's per-step sum is E5's.
 The controller's wall time per step at each setting is a benchmark
 (``python -m dpmpbkit bench control --rate``), not a result here: results repeat to the byte.
