@@ -435,10 +435,8 @@ stages:
           cache: false
 
   rate_model:                         # E10 (ours): a Proposed model at each faster control rate
-    foreach:                          # rate name (names.rate_name) -> index in control_rate.periods_s
-      15hz: 1
-      50hz: 2
-      100hz: 3
+    foreach:                          # rate name (names.rate_name) -> index in control_rate.periods_s, for each rate
+      15hz: 1                         #   after the first whose control_rate.train_epochs is not null
     do:
       cmd: >-
         ${nb} notebooks/10_rate_model.ipynb outputs/notebooks/10_rate_model_${key}.ipynb
@@ -507,8 +505,6 @@ stages:
       - src/dpmpbkit/stages/e10_control_rate.py
       - data/models/proposed.pt
       - data/models/rate_15hz.pt
-      - data/models/rate_50hz.pt
-      - data/models/rate_100hz.pt
       - metrics/control_setup.json
     params:
       - seed
@@ -623,6 +619,7 @@ stages:
       - metrics/pipeline_times.json
       - metrics/trainer_change.json
       - metrics/ablations             # the committed sweeps (python -m dpmpbkit sweep)
+      - metrics/retired               # results of runs the pipeline no longer makes, each with its commit
     outs:
       - outputs/notebooks/12_report.ipynb
       - docs/report.md:

@@ -184,15 +184,14 @@ generalisation:                       # E9 (ours): the push of push.* at a grid 
 
 control_rate:                         # E10 (ours): the push of push.* at (0, 0) at higher control rates
   periods_s: [0.2, 0.066, 0.02, 0.01] # 5, 15.2, 50, 100 Hz (whole numbers of 2 ms physics steps); the first is E1-E9's
-  long_horizon_steps: [6, 18, 60, 24] # N_step covering the paper's 1.2 s (6, 18, 60, 120), or the longest whose
-                                      #   control step fits in half the period on one core (bench control --rate)
-  train_epochs: [300, 300, 200, 120]  # per rate: epochs of its Proposed model (E2's 300 at 5 Hz; fewer at 50, 100 Hz
-                                      #   so that each model trains in <= 3 min on one core: README)
+  long_horizon_steps: [6, 18, null, null] # N_step covering the paper's 1.2 s (6, 18 periods); null: no model of its own
+  train_epochs: [300, 300, null, null]  # per rate: epochs of its Proposed model (E2's 300 at 5 Hz). null at 50 and 100 Hz:
+                                      #   their own models' DPMPB never moved theta_ref (= None, report E10), so those
+                                      #   rates run the 5 and 15 Hz models re-planned every period instead
   trials: 5
-  online_repeats: 3                   # online adaptations at (0, 0) per rate from p = 0 (N_thre and updates in seconds)
-  online_buffer_steps: [50, 152, 50, 100]  # N_max = N_batch of the online update: 10 s as at 5 Hz (the first is
-                                      #   online.n_max), or 1 s at 50 and 100 Hz, where an update over 10 s does not
-                                      #   fit beside the control step in half the period (README, E10)
+  online_repeats: 3                   # online adaptations at (0, 0) per rate with a model, from p = 0 (N_thre and updates in seconds)
+  online_buffer_steps: [50, 152, null, null]  # N_max = N_batch of the online update: 10 s as at 5 Hz (the first is
+                                      #   online.n_max); null where the rate has no model of its own
   pd_filter_s: 0.066                  # the tuned PD reads z_x averaged over this time, de/dt as its change over it
                                       #   (at 5 and 15 Hz: one period, the plain PD; report, E10)
 

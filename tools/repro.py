@@ -35,9 +35,8 @@ from pathlib import Path
 LOGS = Path(".dvc/tmp/repro")
 # Wall seconds of a stage on a 2-core machine of this project's class: they only order the
 # stages (longest chain first), never change a result. Stages not named here: DEFAULT_S.
-ESTIMATE_S = {"rate_model@100hz": 300, "rate_model@50hz": 260, "rate_model@15hz": 130, "train@ours": 110,
-              "train@ours_member1": 110, "train@ours_member2": 110, "train@shoes": 80, "generalisation": 420,
-              "control_rate": 150, "push": 60}
+ESTIMATE_S = {"rate_model@15hz": 140, "train@ours": 110, "train@ours_member1": 110, "train@ours_member2": 110,
+              "train@shoes": 80, "generalisation": 420, "myoleg_generalisation": 330, "control_rate": 200, "push": 60}
 DEFAULT_S = 40
 
 

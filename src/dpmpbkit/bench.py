@@ -158,13 +158,14 @@ BENCH_JSON_KEYS = ("control_ms_median", "control_ms_p90", "control_warmup_s", "r
 
 
 def bench_control(params, steps: int = 500, reference_steps: int = 20, control=None, model_path=None,
-                  online=None) -> dict:
+                  online=None, model_steps: int = 1) -> dict:
     """The control step of the fast controller and of the paper-style reference (ms) at
     ``control`` (default params.control), and one online PB update at ``online`` (default
-    params.online)."""
+    params.online). ``model_steps`` > 1: the fast controller is a
+    :class:`~dpmpbkit.control.MultiRateController` of that model step (its LSTM carry included)."""
     import torch
 
-    from .control import GradientBalanceController, ReferenceGradientController
+    from .control import GradientBalanceController, MultiRateController, ReferenceGradientController
     from .model import OnlinePBAdapter
     from .robot import STATE_LAYOUT
 
@@ -175,6 +176,8 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20, control=N
     s = data.s[len(data.s) // 3:]
     t0 = time.perf_counter()
     fast = GradientBalanceController(model, pb, params.control, STATE_LAYOUT)
+    if model_steps > 1:
+        fast = MultiRateController(fast, model_steps)
     fast.reset(s[0, :2])
     fast.act(s[0])
     warmup = time.perf_counter() - t0

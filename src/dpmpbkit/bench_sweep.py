@@ -16,7 +16,8 @@ from .machine import cpu_model
 TARGET_RATIO = 1.1  # issue 35: a sweep on Ray within this factor of the local executor's wall time
 
 
-def _one_sweep(executor: str, tmp: Path, setting: list[str], stages: list[str], jobs: int) -> dict:
+def _one_sweep(executor: str, tmp: Path, setting: list[str], stages: list[str], jobs: int,
+               run_cache: bool = True) -> dict:
     import ray
 
     from .sweep import sweep
@@ -27,7 +28,7 @@ def _one_sweep(executor: str, tmp: Path, setting: list[str], stages: list[str], 
         out["start_s"] = time.perf_counter() - t0
     t1 = time.perf_counter()
     sweep("bench", setting, [0, 1], stages=stages, executor=executor, jobs=jobs, ablations_dir=tmp / "out",
-          work_dir=tmp / "work", progress=lambda _: None)
+          work_dir=tmp / "work", progress=lambda _: None, run_cache=run_cache)
     out["tasks_s"] = time.perf_counter() - t1
     if executor == "ray":
         t2 = time.perf_counter()
@@ -42,7 +43,8 @@ def _one_sweep(executor: str, tmp: Path, setting: list[str], stages: list[str], 
 def bench_sweep(params, jobs: int = 2, rounds: int = 3) -> dict:
     """One sweep (E1's collections and summary, the workspace's params, seeds 0 and 1) on a local
     Ray of the same CPUs and with the local executor, ``rounds`` times in alternating order (each
-    in fresh working copies): the mean wall times, and Ray's start and stop apart from its tasks."""
+    in fresh working copies): the mean wall times, and Ray's start and stop apart from its tasks.
+    Then once each with every stage run (``uncached``: the collections computed, not restored)."""
     setting = [f"collect.steps_per_state={params.collect.steps_per_state}"]
     stages = ["collect_summary"]
     runs: dict[str, list[dict]] = {"ray": [], "local": []}
@@ -65,6 +67,15 @@ def bench_sweep(params, jobs: int = 2, rounds: int = 3) -> dict:
     out["target_ratio"] = TARGET_RATIO
     out["local_s_for_target"] = fixed / (TARGET_RATIO - ratio) if ratio < TARGET_RATIO else None
     out["same_files"] = all(x["files"] == runs["local"][0]["files"] for x in runs["ray"] + runs["local"])
+    # the same sweep with every stage run (none restored from DVC's run-cache): a sweep that computes
+    uncached = {}
+    for executor in ("local", "ray"):
+        with tempfile.TemporaryDirectory(prefix="dpmpbkit-bench-sweep-") as tmp:
+            uncached[executor] = _one_sweep(executor, Path(tmp), setting, stages, jobs, run_cache=False)
+    out["uncached"] = {"local_s": uncached["local"]["wall_s"], "ray_s": uncached["ray"]["wall_s"],
+                       "ray_start_s": uncached["ray"]["start_s"],
+                       "ray_over_local": uncached["ray"]["wall_s"] / uncached["local"]["wall_s"],
+                       "same_files": uncached["ray"]["files"] == uncached["local"]["files"] == runs["local"][0]["files"]}
     return out
 
 
@@ -84,6 +95,10 @@ def print_sweep(params) -> dict:
     else:
         print(f"  Ray's tasks alone take more than {TARGET_RATIO} x the local executor's")
     print(f"  same metric files       {'yes' if r['same_files'] else 'NO'}")
+    u = r["uncached"]
+    print(f"every stage run (no run-cache), one round: local {u['local_s']:.1f} s, Ray {u['ray_s']:.1f} s "
+          f"({u['ray_over_local']:.2f} x; start {u['ray_start_s']:.1f} s); same metric files "
+          f"{'yes' if u['same_files'] else 'NO'}")
     old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
     write_json("metrics/bench.json", {**old, "sweep": {**r, "cpu": cpu_model()}})
     return r

@@ -55,3 +55,9 @@ def rate_name(period_s: float) -> str:
 def rate_model_run(period_s: float) -> str:
     """E10: the Proposed model trained at a control rate, e.g. "rate_100hz" (data/models/rate_100hz.pt)."""
     return f"rate_{rate_name(period_s)}"
+
+
+def replanned_run(model_period_s: float) -> str:
+    """E10: DPMPB through the model of a slower rate (its step), re-planned every period, e.g. "dpmpb_15hz_model"."""
+    return f"dpmpb_{rate_name(model_period_s)}_model"
+

@@ -32,8 +32,8 @@ SMALL = {
                        # two epochs leave the p_k close together (a large Sigma^-1): a weaker prior, still on
                        "online_pb_prior": {"ours": 1e-4}, "control_epochs": {"ours": 2}},
     "render": {"width_px": 96, "height_px": 72, "fps": 5.0},
-    "control_rate": {"train_epochs": [1, 1, 1, 1], "trials": 1, "long_horizon_steps": [3, 4, 4, 4],
-                     "online_repeats": 1, "online_buffer_steps": [3, 9, 5, 4]},
+    "control_rate": {"train_epochs": [1, 1, None, None], "trials": 1, "long_horizon_steps": [3, 4, None, None],
+                     "online_repeats": 1, "online_buffer_steps": [3, 9, None, None]},
     "myoleg": {"settle": {"hold_s": 0.2, "damped_s": 0.5, "free_s": 0.2, "ankle_damping_nms_per_rad": 300.0}},
     "myoleg_study": {"collect": {"steps_per_state": 12, "spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 1.0]},
                      "push": {"trials": 1, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0],
@@ -65,7 +65,7 @@ def pipeline(params_dict, tmp_path_factory):
     # and what the report stage reads that no stage writes (the claims over seeds, timings, the trainer's change)
     for name in ("dvc.yaml", "notebooks", "src", "tools", "docs/report.template.md", "metrics/claims.md",
                  "metrics/seeds", "metrics/bench.json", "metrics/pipeline_times.json",
-                 "metrics/trainer_change.json", "metrics/ablations"):
+                 "metrics/trainer_change.json", "metrics/ablations", "metrics/retired"):
         src = ROOT / name
         dst = work / name
         dst.parent.mkdir(parents=True, exist_ok=True)
@@ -158,17 +158,20 @@ def test_metric_files_have_the_named_keys(pipeline):
     names = [rate_name(p) for p in PARAMS.control_rate.periods_s]
     assert set(rates["rates"]) == set(names) == set(rates["summary"]["E_z_integral_ms"])
     assert set(rates["rates"]["5hz"]["runs"]) == {"none", "pd_tuned", "dpmpb"}  # N_step 3 = the long horizon there
-    assert set(rates["rates"]["100hz"]["runs"]) == {"none", "pd_tuned", "pd_tuned_raw", "dpmpb", "dpmpb_long",  # raw: 7 periods
-                                                    "dpmpb_5hz_model", "dpmpb_15hz_model", "dpmpb_50hz_model"}
+    assert set(rates["rates"]["15hz"]["runs"]) == {"none", "pd_tuned", "dpmpb", "dpmpb_long", "dpmpb_5hz_model"}
+    # no model of its own at 100 Hz (train_epochs null): the slower rates' models re-planned; the PD's raw twin: 7 periods
+    assert set(rates["rates"]["100hz"]["runs"]) == {"none", "pd_tuned", "pd_tuned_raw", "dpmpb_5hz_model", "dpmpb_15hz_model"}
     steps = {run: m["model_steps"] for run, m in rates["rates"]["100hz"]["replanned"].items()}
-    assert steps == {"dpmpb_5hz_model": 20, "dpmpb_15hz_model": 7, "dpmpb_50hz_model": 2}  # 15 Hz: 66 ms
+    assert steps == {"dpmpb_5hz_model": 20, "dpmpb_15hz_model": 7}  # 15 Hz: 66 ms
     assert "replanned" not in rates["rates"]["5hz"]
     for row in rates["rates"].values():
         assert row["runs"]["none"]["E_z_integral_ms"] > 0 and row["runs"]["none"]["diverged"] == 0
-        # online adaptation at every rate: the buffer of control_rate.online_buffer_steps, p moved somewhere finite
+        # online adaptation at every rate with a model: the buffer of control_rate.online_buffer_steps, p moved somewhere finite
         i = names.index(rate_name(row["period_s"]))
-        assert row["online"]["buffer_samples"] == SMALL["control_rate"]["online_buffer_steps"][i]
-        assert np.isfinite(row["online"]["pb_distance_mean"]) and row["online"]["trained_pb_scale"] >= 0
+        assert row["own_model"] == ("online" in row) == (SMALL["control_rate"]["train_epochs"][i] is not None)
+        if row["own_model"]:
+            assert row["online"]["buffer_samples"] == SMALL["control_rate"]["online_buffer_steps"][i]
+            assert np.isfinite(row["online"]["pb_distance_mean"]) and row["online"]["trained_pb_scale"] >= 0
 
 
 def test_a_second_repro_has_nothing_to_do(pipeline):
@@ -182,7 +185,7 @@ def test_every_executed_notebook_shows_its_figures(pipeline):
     executed = sorted((pipeline / "outputs/notebooks").glob("*.ipynb"))
     lock = yaml.safe_load((pipeline / "dvc.lock").read_text())["stages"]
     listed = {o["path"] for stage in lock.values() for o in stage.get("outs", []) if o["path"].endswith(".ipynb")}
-    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 43  # 8 trainings; E11: 17 on MyoLeg
+    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 41  # 8 trainings, 1 rate model; E11: 17 on MyoLeg
     # the summary is tables only; the report is Markdown that links the figure files
     for nb in (n for n in executed if n.name not in ("08_summary.ipynb", "12_report.ipynb")):
         doc = json.loads(nb.read_text())

@@ -19,12 +19,14 @@ def settings():
 def test_every_rate_keeps_the_base_rates_seconds():
     base, *others = settings()
     assert base.collect == PARAMS.collect and base.push.steps == PARAMS.push.steps and base.factor == 1.0
-    for s in others:
+    for i, s in enumerate(others, start=1):
         assert s.robot.control_period_s == s.period_s < base.period_s
+        assert (s.train is None) == (s.long_horizon_steps is None) == (not PARAMS.control_rate.own_model(i))
         seconds = lambda n, t: n * t  # noqa: E731
         assert seconds(s.collect.steps_per_state, s.period_s) == pytest.approx(60.0, rel=0.01)
         assert seconds(s.collect.n_cnt, s.period_s) == pytest.approx(seconds(PARAMS.collect.n_cnt, base.period_s), rel=0.01)
-        assert seconds(s.train.sequence_length, s.period_s) == pytest.approx(4.0, rel=0.02)
+        if s.train is not None:
+            assert seconds(s.train.sequence_length, s.period_s) == pytest.approx(4.0, rel=0.02)
         assert seconds(s.push.steps, s.period_s) == pytest.approx(6.0, rel=0.01)
         assert seconds(s.push.standing_steps, s.period_s) == pytest.approx(1.0, rel=0.02)
         assert (s.collect.theta_min_rad, s.collect.theta_max_rad) == (PARAMS.collect.theta_min_rad, PARAMS.collect.theta_max_rad)
@@ -36,6 +38,10 @@ def test_online_adaptation_keeps_its_seconds_at_every_rate():
     periods = PARAMS.control_rate.periods_s
     assert rate_online(0, base, PARAMS.control_rate) == base
     for i, period in enumerate(periods[1:], start=1):
+        if not PARAMS.control_rate.own_model(i):  # no model of its own: nothing to adapt
+            with pytest.raises(ValueError, match="no model of its own"):
+                rate_online(i, base, PARAMS.control_rate)
+            continue
         o = rate_online(i, base, PARAMS.control_rate)
         k = periods[0] / period
         for n, n0 in ((o.n_thre, base.n_thre), (o.online_steps, base.online_steps)):
@@ -77,6 +83,8 @@ def test_rate_names_and_the_dvc_stages_agree():
     periods = PARAMS.control_rate.periods_s
     assert rate_name(0.066) == "15hz" and rate_name(0.01) == "100hz" and rate_model_run(0.02) == "rate_50hz"
     stage = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]["rate_model"]
-    assert stage["foreach"] == {rate_name(p): i for i, p in enumerate(periods) if i > 0}
+    own = [i for i in range(1, len(periods)) if PARAMS.control_rate.own_model(i)]
+    assert stage["foreach"] == {rate_name(periods[i]): i for i in own}
     deps = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]["control_rate"]["deps"]
-    assert {f"data/models/{rate_model_run(p)}.pt" for p in periods[1:]} <= set(deps)
+    models = {d for d in deps if d.startswith("data/models/rate_")}
+    assert models == {f"data/models/{rate_model_run(periods[i])}.pt" for i in own}

@@ -41,3 +41,28 @@ def test_an_ensemble_design_says_how_many_models_it_runs():
     assert any(t.startswith("ours design (ensemble of 3 models):") for t in titles)
     assert any(t.startswith("paper design:") for t in titles)
     plt.close(fig)
+
+
+def test_e10s_figure_names_and_colours_each_replanned_model_from_its_rows():
+    """A slower model of any period is labelled and coloured from the rows' ``replanned``, not a fixed list."""
+    import numpy as np
+
+    from dpmpbkit.analysis.plotting_rate import plot_control_rate, run_styles
+
+    def run(ez):
+        return {"E_z_integral_ms": ez, "E_z_integral_ms_std": 0.001, "falls": 0, "trials": 2}
+
+    rates = {"5hz": {"period_s": 0.2, "rate_hz": 5.0, "horizons": {"dpmpb": 6}, "runs": {
+                 "none": run(0.07), "pd_tuned": run(0.04), "dpmpb": run(0.05)}},
+             "25hz": {"period_s": 0.04, "rate_hz": 25.0, "horizons": {}, "runs": {
+                 "none": run(0.07), "pd_tuned": run(0.03), "dpmpb_5hz_model": run(0.035)},
+                 "replanned": {"dpmpb_5hz_model": {"n_step": 6, "model_steps": 5, "model_step_s": 0.2,
+                                                   "model_period_s": 0.2}}}}
+    labels, colors = run_styles(rates)
+    assert labels["dpmpb_5hz_model"] == "DPMPB, the 5 Hz model re-planned every period"
+    assert colors["dpmpb_5hz_model"] not in {colors[r] for r in ("none", "pd_tuned", "dpmpb")}
+    traces = {name: {r: np.zeros(50) for r in row["runs"]} for name, row in rates.items()}
+    fig = plot_control_rate(rates, traces)
+    legend = [t.get_text() for t in fig.axes[-1].get_legend().get_texts()]
+    assert "DPMPB, the 5 Hz model re-planned every period" in legend and len(legend) == 4
+    plt.close(fig)

@@ -225,8 +225,9 @@ def _myoleg_claims(runs: list[dict]) -> list[ClaimRow]:
 
 def _rate_claim(runs: list[dict]) -> ClaimRow:
     """C11 (the paper's limitation section, E10): faster control responds faster to a push:
-    DPMPB (the best of its runs: two horizons of that rate's model, and the 5 Hz model re-planned
-    every period) at the fastest rate has a clearly lower time-integral E_z than DPMPB at the base rate."""
+    DPMPB (the best of its runs: the horizons of that rate's own model where it has one, and each
+    slower rate's model re-planned every period) at the fastest rate has a clearly lower
+    time-integral E_z than DPMPB at the base rate."""
     measured = [r["control_rate"] for r in runs if "control_rate" in r]
     text = "C11 (E10) faster control responds faster to a push: DPMPB at the fastest rate clearly below DPMPB at 5 Hz"
     paper = "limitation: ~15 Hz no better than 5 Hz; ~100 Hz would respond faster (not run)"

@@ -11,13 +11,25 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 LABELS = {"none": r"None ($\theta^{ref}$ = 0)", "pd_tuned": "PD tuned at this rate", "pd_tuned_raw": "its gains, z_x read raw",
-          "dpmpb": "DPMPB, the paper's $N_{step}$", "dpmpb_long": "DPMPB, long horizon",
-          "dpmpb_5hz_model": "DPMPB, the 5 Hz model re-planned every period",
-          "dpmpb_15hz_model": "DPMPB, the 15 Hz model re-planned every period",
-          "dpmpb_50hz_model": "DPMPB, the 50 Hz model re-planned every period"}
+          "dpmpb": "DPMPB, the paper's $N_{step}$", "dpmpb_long": "DPMPB, long horizon"}
 COLORS = {"none": "0.45", "pd_tuned": "tab:green", "pd_tuned_raw": "tab:orange", "dpmpb": "tab:blue",
-          "dpmpb_long": "tab:red", "dpmpb_5hz_model": "tab:purple", "dpmpb_15hz_model": "tab:brown",
-          "dpmpb_50hz_model": "tab:olive"}
+          "dpmpb_long": "tab:red"}
+REPLANNED_COLORS = ("tab:purple", "tab:brown", "tab:olive", "tab:cyan", "tab:pink")  # by model period, slowest first
+
+
+def _replanned(rates: dict[str, dict]) -> dict[str, float]:
+    """Every re-planned run of any rate -> its model's period, slowest model first."""
+    found = {run: m["model_period_s"] for row in rates.values() for run, m in row.get("replanned", {}).items()}
+    return dict(sorted(found.items(), key=lambda item: -item[1]))
+
+
+def run_styles(rates: dict[str, dict]) -> tuple[dict[str, str], dict[str, str]]:
+    """The label and the colour of every run of the bottom panel: the fixed runs, then each
+    slower rate's model re-planned (named and coloured from the rows' ``replanned``)."""
+    replanned = _replanned(rates)
+    labels = {**LABELS, **{run: f"DPMPB, the {1 / p:.3g} Hz model re-planned every period" for run, p in replanned.items()}}
+    colors = {**COLORS, **{run: REPLANNED_COLORS[i % len(REPLANNED_COLORS)] for i, run in enumerate(replanned)}}
+    return labels, colors
 
 
 def _label(run: str, row: dict) -> str:
@@ -36,6 +48,7 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
     integral of |z_x - offset| (mean and standard deviation over trials; a cross: a trial
     fell) per controller over the rate, both axes logarithmic."""
     names = list(rates)
+    labels, colors = run_styles(rates)
     cols = 2
     top_rows = -(-len(names) // cols)
     fig = plt.figure(figsize=(7.0, 2.3 * top_rows + 3.2), layout="constrained")
@@ -49,7 +62,7 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
         best = min(dpmpb, key=lambda r: row["runs"][r]["E_z_integral_ms"])  # the others: the panel below
         for run in ("none", "pd_tuned", best):
             z = traces[name][run]
-            ax.plot(np.arange(len(z)) * 0.01, z * 100, color=COLORS[run], lw=1.0,
+            ax.plot(np.arange(len(z)) * 0.01, z * 100, color=colors[run], lw=1.0,
                     label=("best " if len(dpmpb) > 1 and run == best else "") + _label(run, row))
         ax.axhline(0.0, color="0.8", lw=0.6)
         ax.set_title(f"{row['rate_hz']:.3g} Hz (period {row['period_s'] * 1e3:.0f} ms)", fontsize=9)
@@ -61,7 +74,7 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
         ax.legend(fontsize=6.5, loc="upper right")
     ax = fig.add_subplot(grid[top_rows, :])
     hz = [rates[n]["rate_hz"] for n in names]
-    for run in LABELS:
+    for run in labels:
         pts = [(rates[n]["rate_hz"], rates[n]["runs"][run]) for n in names if run in rates[n]["runs"]]
         if not pts:
             continue
@@ -69,11 +82,11 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
         y = np.array([p[1]["E_z_integral_ms"] for p in pts])
         e = np.array([p[1]["E_z_integral_ms_std"] for p in pts])
         # log axis: a fall's E_z is 10-20 x the others'; the lower bar stops short of zero
-        ax.errorbar(x, y, yerr=(np.minimum(e, 0.9 * y), e), color=COLORS[run], marker="o", ms=4, capsize=3,
-                    label=LABELS[run])
+        ax.errorbar(x, y, yerr=(np.minimum(e, 0.9 * y), e), color=colors[run], marker="o", ms=4, capsize=3,
+                    label=labels[run])
         fell = [p[0] for p in pts if p[1]["falls"]]
         ax.plot(fell, [rates[n]["runs"][run]["E_z_integral_ms"] for n in names
-                       if run in rates[n]["runs"] and rates[n]["runs"][run]["falls"]], "x", color=COLORS[run], ms=9)
+                       if run in rates[n]["runs"] and rates[n]["runs"][run]["falls"]], "x", color=colors[run], ms=9)
     ax.set_xscale("log")
     ax.set_yscale("log")
     values = [r["E_z_integral_ms"] + r["E_z_integral_ms_std"] for n in names for r in rates[n]["runs"].values()]

@@ -161,14 +161,16 @@ class ControlRateParams:
     keeps the base rate's seconds: collection time per body state, how fast a command may
     change per second, training windows, standing time, trial length and the online
     adaptation's length (:func:`dpmpbkit.config.rate_setting`, :func:`dpmpbkit.config.rate_online`);
-    the online update's buffer is given per rate, as the long horizon is."""
+    the online update's buffer is given per rate, as the long horizon is. A rate whose
+    ``train_epochs`` is null trains no model of its own (its DPMPB: the slower rates' models,
+    re-planned every period), and its long horizon and online buffer are null too."""
 
     periods_s: tuple[float, ...]  # control periods; the first is robot.control_period_s (E1-E9's)
-    long_horizon_steps: tuple[int, ...]  # per period: N_step of the long-horizon DPMPB
+    long_horizon_steps: tuple[int | None, ...]  # per period: N_step of the long-horizon DPMPB
     trials: int  # push trials per rate and controller
-    train_epochs: tuple[int, ...]  # per period: training epochs of that rate's model
+    train_epochs: tuple[int | None, ...]  # per period: training epochs of that rate's model (null: no model)
     online_repeats: int  # per rate: online adaptations from p = 0 at the push's body state, different seeds
-    online_buffer_steps: tuple[int, ...]  # per period: N_max = N_batch of the online update (samples)
+    online_buffer_steps: tuple[int | None, ...]  # per period: N_max = N_batch of the online update (samples)
     pd_filter_s: float  # the tuned PD reads z_x averaged over this time at every rate (control.pd_filter_steps)
 
     def __post_init__(self):
@@ -176,8 +178,16 @@ class ControlRateParams:
         _check(all(p > 0 for p in self.periods_s), "periods_s", "must be > 0")
         _check(len(set(self.periods_s)) == len(self.periods_s), "periods_s", "must differ")
         for name, least in (("long_horizon_steps", 1), ("train_epochs", 1), ("online_buffer_steps", 2)):  # 2: a transition
-            _check(len(getattr(self, name)) == len(self.periods_s), name, "needs one value per period of periods_s")
-            _check(all(n >= least for n in getattr(self, name)), name, f"must be >= {least}")
+            values = getattr(self, name)
+            _check(len(values) == len(self.periods_s), name, "needs one value per period of periods_s")
+            _check(all(n is None or n >= least for n in values), name, f"must be >= {least}")
+            _check(all((n is None) == (e is None) for n, e in zip(values, self.train_epochs)), name,
+                   "null exactly where train_epochs is null (a rate without a model of its own)")
+        _check(self.train_epochs[0] is not None, "train_epochs", "the first rate's model is E2's: not null")
         _check(self.trials >= 1, "trials", "must be >= 1")
         _check(self.online_repeats >= 1, "online_repeats", "must be >= 1")
         _check(self.pd_filter_s > 0, "pd_filter_s", "must be > 0")
+
+    def own_model(self, index: int) -> bool:
+        """Whether the rate of ``periods_s[index]`` has a Proposed model of its own (E2's at the first)."""
+        return self.train_epochs[index] is not None

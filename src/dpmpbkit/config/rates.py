@@ -13,15 +13,16 @@ from .sections import CollectParams, OnlineParams, PushParams, RobotParams, Trai
 @dataclass(frozen=True)
 class RateSetting:
     """The study at one control period: its robot, collection, training and push sections,
-    ``factor`` control steps per step of the base rate, and its long DPMPB horizon (steps)."""
+    ``factor`` control steps per step of the base rate, and its long DPMPB horizon (steps);
+    ``train`` and the horizon are None at a rate without a model of its own."""
 
     period_s: float
     factor: float
     robot: RobotParams
     collect: CollectParams
-    train: TrainParams
+    train: TrainParams | None
     push: PushParams
-    long_horizon_steps: int
+    long_horizon_steps: int | None
 
 
 def rate_factor(index: int, rate: ControlRateParams) -> float:
@@ -43,6 +44,8 @@ def rate_online(index: int, online: OnlineParams, rate: ControlRateParams) -> On
     the base rate's seconds where the update fits beside the control step, shorter where
     it does not (an update costs in proportion to its buffer; README, E10).
     """
+    if not rate.own_model(index):
+        raise ValueError(f"control_rate: the rate of {rate.periods_s[index]} s has no model of its own to adapt")
     k = rate_factor(index, rate)
     buffer = rate.online_buffer_steps[index]
     return dataclasses.replace(online, n_thre=_steps(online.n_thre, k), n_max=buffer, n_batch=buffer,
@@ -65,12 +68,14 @@ def rate_setting(index: int, robot: RobotParams, collect: CollectParams, train: 
     period = rate.periods_s[index]
     k = rate_factor(index, rate)
     root = math.sqrt(k)
+    train_here = (dataclasses.replace(train, epochs=rate.train_epochs[index], sequence_length=_steps(train.sequence_length, k),
+                                      window_stride=_steps(train.window_stride, k),
+                                      holdout_block=_steps(train.holdout_block, k))
+                  if rate.own_model(index) else None)
     return RateSetting(
         period, k, dataclasses.replace(robot, control_period_s=period),
         dataclasses.replace(collect, steps_per_state=_steps(collect.steps_per_state, k), n_cnt=_steps(collect.n_cnt, k),
                             c_init_diff_rad=collect.c_init_diff_rad / root, c_diff_rad=collect.c_diff_rad / (k * root),
                             random_step_rad=collect.random_step_rad / root),
-        dataclasses.replace(train, epochs=rate.train_epochs[index], sequence_length=_steps(train.sequence_length, k),
-                            window_stride=_steps(train.window_stride, k), holdout_block=_steps(train.holdout_block, k)),
-        dataclasses.replace(push, standing_steps=_steps(push.standing_steps, k), steps=_steps(push.steps, k),
+        train_here, dataclasses.replace(push, standing_steps=_steps(push.standing_steps, k), steps=_steps(push.steps, k),
                             trials=rate.trials), rate.long_horizon_steps[index])

@@ -6,6 +6,6 @@ adapter it is handed."""
 from .adaptation import adapt_online, online_end_points
 from .collection import collect
 from .driver import drive
-from .push import PushRecord, push_test, tune_pd
+from .push import PushRecord, push_test, trial_seeds, tune_pd
 
-__all__ = ["drive", "collect", "adapt_online", "online_end_points", "push_test", "PushRecord", "tune_pd"]
+__all__ = ["drive", "collect", "adapt_online", "online_end_points", "push_test", "PushRecord", "trial_seeds", "tune_pd"]

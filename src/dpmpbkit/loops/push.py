@@ -59,6 +59,12 @@ class PushRecord:
         return cls(z["s"], z["u"], z["z_offset"], z["fall_step"], z["push_delay_s"], z["diverged"])
 
 
+def trial_seeds(seed: int, trial: int) -> tuple[int, float]:
+    """Trial ``trial`` of a push test of ``seed``: its robot's seed and the push's delay's draw in [0, 1)."""
+    seeds = np.random.SeedSequence([seed, trial]).spawn(2)
+    return int(seeds[0].generate_state(1)[0]), float(np.random.default_rng(seeds[1]).uniform(0.0, 1.0))
+
+
 def push_test(
     plant: PlantKind,
     push: PushParams,
@@ -86,9 +92,9 @@ def push_test(
     link = push.link if link is None else link
     s_all, u_all, offsets, fall_step, delays, diverged = [], [], [], [], [], []
     for trial in tqdm(range(trials), desc=label, disable=not progress, leave=False):
-        seeds = np.random.SeedSequence([seed, trial]).spawn(2)
-        robot = plant(body, int(seeds[0].generate_state(1)[0]))
-        delay = float(np.random.default_rng(seeds[1]).uniform(0.0, push.max_push_delay_s))
+        robot_seed, draw = trial_seeds(seed, trial)
+        robot = plant(body, robot_seed)
+        delay = draw * push.max_push_delay_s
         if on_trial_start is not None:
             on_trial_start(robot, trial)
         obs = robot.reset()

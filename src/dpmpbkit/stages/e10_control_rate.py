@@ -10,9 +10,10 @@ of the same seconds; the base rate reuses E1/E2's data and model), and the push 
 ``push.*`` at (0, 0) on seeded trials met by every controller of that rate: None, a PD
 tuned at that rate (E5's grid search; the base rate reuses E5's) reading z_x through a filter
 of ``pd_filter_s`` (one period at 5 and 15 Hz), the same gains read raw where the filter is
-longer than a period (``pd_tuned_raw``: the plain PD), DPMPB through the rate's model with the
-trained p of (0, 0) at N_step = 6 and at the long horizon, and DPMPB through each slower rate's
-model re-planned every period (:func:`replanned_run`, :class:`~dpmpbkit.control.MultiRateController`).
+longer than a period (``pd_tuned_raw``: the plain PD), DPMPB through the rate's own model (where
+``train_epochs`` gives it one) with the trained p of (0, 0) at N_step = 6 and at the long horizon,
+and DPMPB through each slower rate's model re-planned every period
+(:func:`~dpmpbkit.names.replanned_run`, :class:`~dpmpbkit.control.MultiRateController`).
 The servo ramps alike at every rate (:class:`~dpmpbkit.robot.servo.CommandRamp`). E_z is compared as the time
 integral of |z_x - z_x offset| (m s); at the base rate the paper's per-step sum is E5's.
 The controller's wall time per step at each setting is a benchmark
@@ -33,19 +34,14 @@ from ..config import (CollectParams, ControlParams, ControlRateParams, OnlinePar
 from ..control import (HoldController, PDController, dpmpb_controller_factory, multirate_controller_factory,
                        pd_filter_steps)
 from ..io import read_json, write_json
-from ..loops import online_end_points, push_test, tune_pd
+from ..loops import online_end_points, push_test, trial_seeds, tune_pd
 from ..model import OnlinePBAdapter, TrainedModel
-from ..names import rate_model_run, rate_name
+from ..names import rate_model_run, rate_name, replanned_run
 from ..robot import ROBOT_NAME, TENSION, BodyState, humanoid_kind
 from ..seeding import stream_seed
 
 
 MEASURE_PERIOD_S = 0.01  # z_x is measured every 10 ms at every control rate, for E_z as a time integral
-
-
-def replanned_run(model_period_s: float) -> str:
-    """The run of DPMPB through the model of a slower rate (its step), re-planned every period."""
-    return f"dpmpb_{rate_name(model_period_s)}_model"
 
 
 class _FineZmp:
@@ -110,18 +106,17 @@ class ControlRateResult:
 def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_params: CollectParams, train: TrainParams,
         online: OnlineParams, control: ControlParams, push: PushParams, rate: ControlRateParams, model_dir: str | Path,
         control_setup_path: str | Path, progress: bool = True) -> ControlRateResult:
-    """E10: every controller at every rate, with the Proposed model of each rate from
-    ``model_dir`` (E2's proposed.pt at the base rate, :func:`~dpmpbkit.names.rate_model_run`
-    at the others) and, at the base rate, E5's tuned PD (``control_setup_path``); and the
-    online adaptation of p at each rate (:func:`online_check`)."""
+    """E10: every controller at every rate, with the Proposed model of each rate that has one
+    (``rate.train_epochs``) from ``model_dir`` (E2's proposed.pt at the base rate,
+    :func:`~dpmpbkit.names.rate_model_run` at the others) and, at the base rate, E5's tuned PD
+    (``control_setup_path``); and the online adaptation of p at each rate with a model (:func:`online_check`)."""
     import torch
     from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
 
     torch.set_num_threads(1)
-    model_paths = [Path(model_dir) / f"{'proposed' if i == 0 else rate_model_run(p)}.pt" for i, p in enumerate(rate.periods_s)]
     body = BodyState(push.body_state_deg[0], push.body_state_deg[1], 0.0, collect_params.shoe)
     rates, traces, commands, steps, slower = {}, {}, {}, {}, {}
-    for index, path in enumerate(tqdm(model_paths, desc="E10 control rates", disable=not progress)):
+    for index in tqdm(range(len(rate.periods_s)), desc="E10 control rates", disable=not progress):
         setting = rate_setting(index, robot, collect_params, train, push, rate)
         name, period = rate_name(setting.period_s), setting.period_s
         n_filter = pd_filter_steps(rate.pd_filter_s, period)
@@ -130,29 +125,30 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
         else:
             tuned = tune_pd(humanoid_kind(setting.robot, shoes), setting.push, body, stream_seed(seed, "rate_pd_tuning", index),
                             progress=False, filter_steps=n_filter)
-        trained = TrainedModel.load(path, ROBOT_NAME, period)
-        slower[period] = trained  # re-planned at every faster rate (replanned_run)
-        pb = trained.pb_of(body)
         controllers = {"none": HoldController,
                        "pd_tuned": lambda n=n_filter: PDController(tuned["kp"], tuned["kd"], period, filter_steps=n)}
         if n_filter > 1:  # the same gains on z_x read raw: the plain PD of one period's difference
             controllers["pd_tuned_raw"] = lambda: PDController(tuned["kp"], tuned["kd"], period)
-        horizons = {"dpmpb": control.n_step}  # the paper's N_step, and the long horizon where it differs
-        if setting.long_horizon_steps != control.n_step:
-            horizons["dpmpb_long"] = setting.long_horizon_steps
-        for run_name, n_step in horizons.items():
-            controllers[run_name] = dpmpb_controller_factory(trained.model, pb,
-                                                             dataclasses.replace(control, n_step=n_step))
+        horizons, trained = {}, None
+        if rate.own_model(index):
+            trained = TrainedModel.load(Path(model_dir) / f"{'proposed' if index == 0 else rate_model_run(period)}.pt",
+                                        ROBOT_NAME, period)
+            horizons["dpmpb"] = control.n_step  # the paper's N_step, and the long horizon where it differs
+            if setting.long_horizon_steps != control.n_step:
+                horizons["dpmpb_long"] = setting.long_horizon_steps
+            for run_name, n_step in horizons.items():
+                controllers[run_name] = dpmpb_controller_factory(trained.model, trained.pb_of(body),
+                                                                 dataclasses.replace(control, n_step=n_step))
         replanned = {}
-        for model_period, model in slower.items():
-            if model_period > period:  # its step in this rate's periods, to the nearest: 15 Hz's 66 ms is 7 at 100 Hz
-                k = int(round(model_period / period))
-                controllers[replanned_run(model_period)] = multirate_controller_factory(model.model, model.pb_of(body),
-                                                                                        control, k)
-                replanned[replanned_run(model_period)] = {"n_step": control.n_step, "model_steps": k,
-                                                          "model_step_s": k * period, "model_period_s": model_period}
+        for model_period, model in slower.items():  # its step in this rate's periods, to the nearest: 15 Hz's 66 ms is 7 at 100 Hz
+            k = int(round(model_period / period))
+            controllers[replanned_run(model_period)] = multirate_controller_factory(model.model, model.pb_of(body), control, k)
+            replanned[replanned_run(model_period)] = {"n_step": control.n_step, "model_steps": k,
+                                                      "model_step_s": k * period, "model_period_s": model_period}
+        if trained is not None:
+            slower[period] = trained  # re-planned at every faster rate
         trial_seed = stream_seed(seed, "push_trials") if index == 0 else stream_seed(seed, "rate_push", index)
-        row = {"period_s": period, "rate_hz": 1.0 / period, "horizons": horizons,
+        row = {"period_s": period, "rate_hz": 1.0 / period, "own_model": trained is not None, "horizons": horizons,
                "pd_tuned": {"kp": tuned["kp"], "kd": tuned["kd"], "filter_steps": n_filter}, "runs": {}}
         if replanned:
             row["replanned"] = replanned
@@ -171,15 +167,15 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
             traces[name][run_name] = first[n_stand:] - first[:n_stand].mean()
             if run_name.startswith("pd"):
                 commands[name][run_name] = rec.u[0]
-        first_robot = int(np.random.SeedSequence([trial_seed, 0]).spawn(2)[0].generate_state(1)[0])  # as push_test's
-        steps[name] = step_response(setting, shoes, body, first_robot)  # the robot of this rate's first trial
+        steps[name] = step_response(setting, shoes, body, trial_seeds(trial_seed, 0)[0])  # this rate's first trial's robot
         first_s = int(round(0.2 / MEASURE_PERIOD_S))  # the dip the wrong way, within 0.2 s of the step
         row["step_response"] = {"step_rad": STEP_RAD, "dip_m": float(steps[name][:first_s].min()),
                                 "dip_s": float((np.argmin(steps[name][:first_s]) + 1) * MEASURE_PERIOD_S),
                                 "after_1s_m": float(steps[name][-1]),
                                 "servo_ramp_s": setting.robot.command_ramp_s}
-        row["online"] = online_check(trained, setting, rate_online(index, online, rate), shoes, body,
-                                     seed, index, rate.online_repeats)
+        if trained is not None:
+            row["online"] = online_check(trained, setting, rate_online(index, online, rate), shoes, body,
+                                         seed, index, rate.online_repeats)
         rates[name] = row
     return ControlRateResult(rates, traces, commands, steps, summarise(rates))
 

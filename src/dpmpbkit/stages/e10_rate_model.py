@@ -39,6 +39,8 @@ def run(index: int, seed: int, robot: RobotParams, shoes: dict[str, ShoeParams],
 
     if not 0 < index < len(rate.periods_s):
         raise ValueError(f"rate index {index}: the base rate (0) reuses E1/E2; choose 1 .. {len(rate.periods_s) - 1}")
+    if not rate.own_model(index):
+        raise ValueError(f"rate index {index}: control_rate.train_epochs is null there (no model of its own)")
     setting = rate_setting(index, robot, collect_params, train, push, rate)
     method = COLLECTION_METHODS.index("proposed")
     data = collect("proposed", sim_body_states(setting.collect), humanoid_kind(setting.robot, shoes), setting.collect, seed,

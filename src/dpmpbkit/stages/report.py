@@ -108,12 +108,18 @@ def bench_table(metrics_dir: Path) -> str:
     rows = [["5 Hz, N_step 6 (E5)", _g(b["control_ms_median"]), _g(b["control_ms_p90"]),
              _g(b["reference_ms_median"]), _g(b["speedup"]), _g(b["online_update_ms_median"]), "200", "–"]]
     for rate, r in sorted(b.get("rates", {}).items(), key=lambda kv: -kv[1]["period_ms"]):
-        for steps, h in sorted(r["horizons"].items(), key=lambda kv: int(kv[0])):
-            rows.append([f"{rate}, N_step {steps}", _g(h["control_ms_median"]), _g(h["control_ms_p90"]),
-                         _g(h["reference_ms_median"]), _g(h["speedup"]), _g(h["online_update_ms_median"]),
+        own_first = sorted(r["settings"].items(), key=lambda kv: (kv[1]["model_steps"] > 1,  # then the slowest model
+                                                                  kv[1]["n_step"] if kv[1]["model_steps"] == 1
+                                                                  else -kv[1]["model_steps"]))
+        for setting, h in own_first:
+            what = (f"N_step {h['n_step']}" if h["model_steps"] == 1 else
+                    f"`{setting}` re-planned (N_step {h['n_step']}, a model step of {h['model_steps']} periods)")
+            update = _g(h["online_update_ms_median"]) if "online_update_ms_median" in h else "(none)"
+            rows.append([f"{1e3 / r['period_ms']:.3g} Hz, {what}", _g(h["control_ms_median"]), _g(h["control_ms_p90"]),
+                         _g(h["reference_ms_median"]), _g(h["speedup"]), update,
                          _g(r["period_ms"]), "yes" if h["fits"] else "**no**"])
     return (_table(["setting", "control step median [ms]", "p90 [ms]", "paper-style reference [ms]", "speed-up",
-                    "online update [ms]", "period [ms]", "step p90 + update within half the period"], rows)
+                    "online update [ms]", "period [ms]", "step p90 (+ update) within half the period"], rows)
             + f"\n\nCPU: {cpu_of(b)}; one thread.")
 
 
