@@ -29,11 +29,12 @@ def bench_rates(params, rates_hz: list[float]) -> dict:
     from pathlib import Path
 
     from .config import rate_online
-    from .names import rate_model_run, rate_name, replanned_run
+    from .names import rate_name, replanned_run
+    from .stages.e10_control_rate import rate_model_file, replanned_model_steps
 
     periods = params.control_rate.periods_s
     names = [rate_name(p) for p in periods]
-    models = {i: Path("data/models") / f"{'proposed' if i == 0 else rate_model_run(periods[i])}.pt"
+    models = {i: Path("data/models") / rate_model_file(i, periods[i])
               for i in range(len(periods)) if params.control_rate.own_model(i)}
     out = {}
     for hz in rates_hz:
@@ -53,8 +54,8 @@ def bench_rates(params, rates_hz: list[float]) -> dict:
                                   model_path=path if path.exists() else None, online=online)
                 row["settings"][f"N_step {n_step}"] = _setting(r, row["budget_ms"], n_step=n_step, model_steps=1)
         for j, path in models.items():
-            if periods[j] > periods[i]:  # as E10 runs it: N_step model steps of the nearest whole number of periods
-                k = int(round(periods[j] / periods[i]))
+            if periods[j] > periods[i]:  # as E10 runs it
+                k = replanned_model_steps(periods[j], periods[i])
                 r = bench_control(params, steps=300, reference_steps=max(2, 60 // params.control.n_step),
                                   model_path=path if path.exists() else None, model_steps=k)
                 r.pop("online_update_ms_median")  # E10 adapts no p on a re-planned slower model

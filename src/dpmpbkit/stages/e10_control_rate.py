@@ -44,6 +44,16 @@ from ..seeding import stream_seed
 MEASURE_PERIOD_S = 0.01  # z_x is measured every 10 ms at every control rate, for E_z as a time integral
 
 
+def rate_model_file(index: int, period_s: float) -> str:
+    """The model file of the rate ``periods_s[index]`` (with a model of its own): E2's at the base rate."""
+    return f"{'proposed' if index == 0 else rate_model_run(period_s)}.pt"
+
+
+def replanned_model_steps(model_period_s: float, period_s: float) -> int:
+    """A slower model's step in control periods, to the nearest: 15 Hz's 66 ms is 7 at 100 Hz."""
+    return int(round(model_period_s / period_s))
+
+
 class _FineZmp:
     """Records the noise-free z_x every ``every`` physics steps of each trial (the push
     test's ``on_trial_start``), from the first standing step; the robot's physics is the same."""
@@ -131,8 +141,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
             controllers["pd_tuned_raw"] = lambda: PDController(tuned["kp"], tuned["kd"], period)
         horizons, trained = {}, None
         if rate.own_model(index):
-            trained = TrainedModel.load(Path(model_dir) / f"{'proposed' if index == 0 else rate_model_run(period)}.pt",
-                                        ROBOT_NAME, period)
+            trained = TrainedModel.load(Path(model_dir) / rate_model_file(index, period), ROBOT_NAME, period)
             horizons["dpmpb"] = control.n_step  # the paper's N_step, and the long horizon where it differs
             if setting.long_horizon_steps != control.n_step:
                 horizons["dpmpb_long"] = setting.long_horizon_steps
@@ -140,8 +149,8 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
                 controllers[run_name] = dpmpb_controller_factory(trained.model, trained.pb_of(body),
                                                                  dataclasses.replace(control, n_step=n_step))
         replanned = {}
-        for model_period, model in slower.items():  # its step in this rate's periods, to the nearest: 15 Hz's 66 ms is 7 at 100 Hz
-            k = int(round(model_period / period))
+        for model_period, model in slower.items():
+            k = replanned_model_steps(model_period, period)
             controllers[replanned_run(model_period)] = multirate_controller_factory(model.model, model.pb_of(body), control, k)
             replanned[replanned_run(model_period)] = {"n_step": control.n_step, "model_steps": k,
                                                       "model_step_s": k * period, "model_period_s": model_period}
