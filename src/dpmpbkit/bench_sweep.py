@@ -1,5 +1,7 @@
 """``python -m dpmpbkit bench sweep``: one small sweep with the local executor and with a local
-Ray on the same cores; Ray's overhead on this machine, into ``metrics/bench.json`` (``sweep``)."""
+Ray on the same cores; Ray's overhead on this machine, into ``metrics/bench.json`` (``sweep``).
+``bench sweep -S KEY=V1,V2 --seeds ... --stages ...``: that sweep instead, once on each executor with
+every stage run (a sweep that computes for as long as it takes), into ``sweep`` ``long``."""
 
 from __future__ import annotations
 
@@ -16,8 +18,8 @@ from .machine import cpu_model
 TARGET_RATIO = 1.1  # issue 35: a sweep on Ray within this factor of the local executor's wall time
 
 
-def _one_sweep(executor: str, tmp: Path, setting: list[str], stages: list[str], jobs: int,
-               run_cache: bool = True) -> dict:
+def _one_sweep(executor: str, tmp: Path, setting: list[str], stages: list[str] | None, jobs: int,
+               run_cache: bool = True, seeds: tuple[int, ...] = (0, 1)) -> dict:
     import ray
 
     from .sweep import sweep
@@ -27,7 +29,7 @@ def _one_sweep(executor: str, tmp: Path, setting: list[str], stages: list[str], 
         ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
         out["start_s"] = time.perf_counter() - t0
     t1 = time.perf_counter()
-    sweep("bench", setting, [0, 1], stages=stages, executor=executor, jobs=jobs, ablations_dir=tmp / "out",
+    sweep("bench", setting, list(seeds), stages=stages, executor=executor, jobs=jobs, ablations_dir=tmp / "out",
           work_dir=tmp / "work", progress=lambda _: None, run_cache=run_cache)
     out["tasks_s"] = time.perf_counter() - t1
     if executor == "ray":
@@ -100,5 +102,42 @@ def print_sweep(params) -> dict:
           f"({u['ray_over_local']:.2f} x; start {u['ray_start_s']:.1f} s); same metric files "
           f"{'yes' if u['same_files'] else 'NO'}")
     old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
-    write_json("metrics/bench.json", {**old, "sweep": {**r, "cpu": cpu_model()}})
+    kept = {k: v for k, v in old.get("sweep", {}).items() if k == "long"}  # bench sweep -S ...'s measurement
+    write_json("metrics/bench.json", {**old, "sweep": {**r, "cpu": cpu_model(), **kept}})
     return r
+
+
+def bench_long_sweep(settings: list[str], seeds: list[int], stages: list[str] | None, jobs: int = 2) -> dict:
+    """The sweep of ``settings`` x ``seeds`` (``stages`` and what they need), every stage run, on a local
+    Ray of ``jobs`` CPUs and then with the local executor (so that any warm cache favours the local one)."""
+    import yaml
+
+    from .sweep import parse_settings, set_param, tasks_of
+
+    tasks, base = tasks_of(parse_settings(settings), seeds), yaml.safe_load(Path("params.yaml").read_text())
+    for key, value in tasks[0].values:  # a key params.yaml lacks: an error now, not after Ray's start
+        set_param(base, key, value)
+    runs = {}
+    for executor in ("ray", "local"):
+        with tempfile.TemporaryDirectory(prefix="dpmpbkit-bench-sweep-") as tmp:
+            runs[executor] = _one_sweep(executor, Path(tmp), settings, stages, jobs, run_cache=False, seeds=tuple(seeds))
+    ray_s, local_s = runs["ray"]["wall_s"], runs["local"]["wall_s"]
+    command = " ".join(["python -m dpmpbkit bench sweep", *(f"-S '{s}'" for s in settings),
+                        "--seeds", *map(str, seeds), *(["--stages", *stages] if stages else [])])
+    return {"command": command, "tasks": len(tasks), "jobs": jobs,
+            "local_s": local_s, "ray_s": ray_s, "ray_start_s": runs["ray"]["start_s"],
+            "ray_stop_s": runs["ray"]["stop_s"], "ray_over_local": ray_s / local_s, "target_ratio": TARGET_RATIO,
+            "same_files": runs["ray"]["files"] == runs["local"]["files"]}
+
+
+def print_long_sweep(settings: list[str], seeds: list[int], stages: list[str] | None) -> int:
+    """Run :func:`bench_long_sweep`, print it and keep it in metrics/bench.json (``sweep`` ``long``)."""
+    r = bench_long_sweep(settings, seeds, stages)
+    print(f"{r['command']}: {r['tasks']} tasks, {r['jobs']} at a time, every stage run")
+    print(f"  local executor          {r['local_s']:8.1f} s wall")
+    print(f"  Ray, local, same CPUs   {r['ray_s']:8.1f} s wall ({r['ray_over_local']:.3f} x the local executor's; "
+          f"start {r['ray_start_s']:.1f} s, stop {r['ray_stop_s']:.1f} s; target {TARGET_RATIO} x)")
+    print(f"  same metric files       {'yes' if r['same_files'] else 'NO'}")
+    old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
+    write_json("metrics/bench.json", {**old, "sweep": {**old.get("sweep", {}), "long": {**r, "cpu": cpu_model()}}})
+    return 0

@@ -20,8 +20,7 @@ from .config import ConfigError, load_params
 # flag -> the params.yaml key whose value (and rule) it takes
 FLAG_KEYS = {"force": "push.force_n", "duration": "push.duration_s", "link": "push.link", "trials": "push.trials",
              "steps": "push.steps", "c_f": "control.c_f", "c_l": "control.c_l", "c_u": "control.c_u", "seed": "seed",
-             "shoe": "collect.shoe", "online_epochs": "online.n_epoch",
-             "control_epochs": "control.n_epoch"}
+             "shoe": "collect.shoe", "online_epochs": "online.n_epoch", "control_epochs": "control.n_epoch"}
 
 
 ROBOT_WORDS = {"humanoid": "our humanoid", "myoleg": "MyoLeg"}  # --robot in messages
@@ -278,17 +277,18 @@ def _cmd_verify(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from .bench import main as bench_main
-
+    if (args.rate and args.parts != ["control"]) or (args.settings and args.parts != ["sweep"]):
+        raise ValueError("--rate goes with bench control (--rate 100), -S with bench sweep (-S KEY=V1,V2 --stages STAGE)")
     if args.rate:  # E10's rates: the controller at each (bench_rates)
         from .bench_rates import print_rates
-        from .config import load_params
 
-        if args.parts != ["control"]:
-            print("error: --rate measures the control part only: python -m dpmpbkit bench control --rate 100",
-                  file=sys.stderr)
-            return 2
         return print_rates(load_params("params.yaml"), args.rate)
+    if args.settings:  # a sweep that computes, timed on both executors (bench_sweep)
+        from .bench_sweep import print_long_sweep
+
+        return print_long_sweep(args.settings, args.seeds, args.stages)
+    from .bench import main as bench_main
+
     return bench_main(args.parts)
 
 

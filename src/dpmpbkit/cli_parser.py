@@ -261,11 +261,17 @@ def build_parser() -> argparse.ArgumentParser:
                 "the paper-style loop), ensemble (E9's ours: its models' ensemble), kernels, train, sweep (the "
                 "local executor against a local Ray)",
                 "python -m dpmpbkit bench control\n"
-                "  python -m dpmpbkit bench control --rate 100   # E10: at 100 Hz, both horizons")
+                "  python -m dpmpbkit bench control --rate 100   # E10: at 100 Hz, both horizons\n"
+                "  python -m dpmpbkit bench sweep -S control_rate.trials=3,5 --seeds 0 1 --stages control_rate")
     p.add_argument("parts", nargs="*", default=["sim"], choices=["sim", "control", "ensemble", "kernels", "train", "sweep"],
                    help="what to measure")
     p.add_argument("--rate", type=finite, nargs="+", metavar="HZ",
                    help="with control: E10's control rates to measure (control_rate.periods_s, e.g. 5 15 50 100)")
+    p.add_argument("-S", "--set", dest="settings", action="append", default=[], metavar="KEY=V1,V2",
+                   help="with sweep: time this sweep instead (as the sweep command's -S), every stage run, once on "
+                   "each executor")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="with sweep -S: the seeds of every variant")
+    p.add_argument("--stages", nargs="+", metavar="STAGE", help="with sweep -S: only these stages (and what they need)")
 
     p = command("compile", "compile the numba kernels into their disk cache (make does this once)",
                 "python -m dpmpbkit compile")

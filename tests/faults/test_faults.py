@@ -67,6 +67,20 @@ def test_bad_push_options_are_one_line_errors_and_write_nothing(work, flags, say
     assert set(os.listdir(work)) == before  # no output file, no MUJOCO_LOG.TXT
 
 
+@pytest.mark.parametrize("args, says", [
+    (["sweep", "--rate", "100"], "--rate goes with bench control"),
+    (["control", "-S", "control.n_epoch=2,4"], "-S with bench sweep"),
+    (["sweep", "-S", "control.no_such_key=1,2"], "-S control.no_such_key: params.yaml has no control.no_such_key"),
+    (["sweep", "-S", "control.n_epoch"], "-S control.n_epoch: expected key=value"),
+])
+def test_bad_bench_options_are_one_line_errors_before_any_work(work, args, says):
+    before = set(os.listdir(work))
+    code, _, err = run("bench", *args, cwd=work)
+    assert code == 2, err
+    assert says in one_line_error(err)
+    assert set(os.listdir(work)) == before  # nothing measured, no metrics/bench.json
+
+
 def test_a_reader_that_goes_away_ends_the_command_without_a_traceback(work):
     proc = subprocess.Popen([sys.executable, "-m", "dpmpbkit", "check-params"], cwd=work, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
