@@ -158,10 +158,10 @@ BENCH_JSON_KEYS = ("control_ms_median", "control_ms_p90", "control_warmup_s", "r
 
 
 def bench_control(params, steps: int = 500, reference_steps: int = 20, control=None, model_path=None,
-                  online=None, model_steps: int = 1) -> dict:
+                  online=None, model_steps: int = 1, with_online: bool = True) -> dict:
     """The control step of the fast controller and of the paper-style reference (ms) at
-    ``control`` (default params.control), and one online PB update at ``online`` (default
-    params.online). ``model_steps`` > 1: the fast controller is a
+    ``control`` (default params.control), and (``with_online``) one online PB update at ``online``
+    (default params.online). ``model_steps`` > 1: the fast controller is a
     :class:`~dpmpbkit.control.MultiRateController` of that model step (its LSTM carry included)."""
     import torch
 
@@ -191,7 +191,7 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20, control=N
     ref_ms = _step_times_ms(reference, s, reference_steps)
     adapter = OnlinePBAdapter(model, np.zeros(params.model.n_pb), online)
     online_ms = []
-    for i in range(online.n_thre + 60):
+    for i in range(online.n_thre + 60 if with_online else 0):
         t = time.perf_counter()
         updated = adapter.observe(s[i % len(s)], data.u[i % len(s), 0])
         if updated:
@@ -205,7 +205,7 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20, control=N
         "reference_ms_p90": float(np.percentile(ref_ms, 90)),
         "reference_warmup_s": reference_warmup,
         "speedup": float(np.median(ref_ms) / np.median(fast_ms)),
-        "online_update_ms_median": float(np.median(online_ms)),
+        **({"online_update_ms_median": float(np.median(online_ms))} if with_online else {}),
     }
 
 

@@ -57,8 +57,8 @@ def bench_rates(params, rates_hz: list[float]) -> dict:
             if periods[j] > periods[i]:  # as E10 runs it
                 k = replanned_model_steps(periods[j], periods[i])
                 r = bench_control(params, steps=300, reference_steps=max(2, 60 // params.control.n_step),
-                                  model_path=path if path.exists() else None, model_steps=k)
-                r.pop("online_update_ms_median")  # E10 adapts no p on a re-planned slower model
+                                  model_path=path if path.exists() else None, model_steps=k,
+                                  with_online=False)  # E10 adapts no p on a re-planned slower model
                 row["settings"][replanned_run(periods[j])] = _setting(r, row["budget_ms"], n_step=params.control.n_step,
                                                                        model_steps=k, model=str(path))
         out[name] = row
