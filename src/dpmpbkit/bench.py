@@ -189,13 +189,13 @@ def bench_control(params, steps: int = 500, reference_steps: int = 20, control=N
     reference.act(s[0])
     reference_warmup = time.perf_counter() - t0
     ref_ms = _step_times_ms(reference, s, reference_steps)
-    adapter = OnlinePBAdapter(model, np.zeros(params.model.n_pb), online)
     online_ms = []
-    for i in range(online.n_thre + 60 if with_online else 0):
-        t = time.perf_counter()
-        updated = adapter.observe(s[i % len(s)], data.u[i % len(s), 0])
-        if updated:
-            online_ms.append((time.perf_counter() - t) * 1e3)
+    if with_online:
+        adapter = OnlinePBAdapter(model, np.zeros(params.model.n_pb), online)
+        for i in range(online.n_thre + 60):
+            t = time.perf_counter()
+            if adapter.observe(s[i % len(s)], data.u[i % len(s), 0]):
+                online_ms.append((time.perf_counter() - t) * 1e3)
     return {
         "model": source,
         "control_ms_median": float(np.median(fast_ms)),
