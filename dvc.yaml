@@ -435,12 +435,15 @@ stages:
           cache: false
 
   rate_model:                         # E10 (ours): a Proposed model at each faster control rate
-    foreach:                          # rate name (names.rate_name) -> index in control_rate.periods_s, for each rate
-      15hz: 1                         #   after the first whose control_rate.train_epochs is not null
+    foreach:                          # model run (names.rate_model_run without "rate_") -> its index in
+      15hz: {index: 1, candidate: 0}  #   control_rate.periods_s (each rate after the first whose train_epochs is
+      15hz_candidate1: {index: 1, candidate: 1}   # not null) and candidate (control_rate.model_candidates of
+      15hz_candidate2: {index: 1, candidate: 2}   # them per rate, other training seeds)
     do:
       cmd: >-
         ${nb} notebooks/10_rate_model.ipynb outputs/notebooks/10_rate_model_${key}.ipynb
-        -p index ${item} -p model_path data/models/rate_${key}.pt -p curve_path metrics/curves/train_rate_${key}.csv
+        -p index ${item.index} -p candidate ${item.candidate} -p model_path data/models/rate_${key}.pt
+        -p curve_path metrics/curves/train_rate_${key}.csv
       deps:
         - notebooks/10_rate_model.ipynb
         - tools/run_notebook.py
@@ -505,6 +508,8 @@ stages:
       - src/dpmpbkit/stages/e10_control_rate.py
       - data/models/proposed.pt
       - data/models/rate_15hz.pt
+      - data/models/rate_15hz_candidate1.pt
+      - data/models/rate_15hz_candidate2.pt
       - metrics/control_setup.json
     params:
       - seed

@@ -52,9 +52,10 @@ def rate_name(period_s: float) -> str:
     return f"{round(1.0 / period_s)}hz"
 
 
-def rate_model_run(period_s: float) -> str:
-    """E10: the Proposed model trained at a control rate, e.g. "rate_100hz" (data/models/rate_100hz.pt)."""
-    return f"rate_{rate_name(period_s)}"
+def rate_model_run(period_s: float, candidate: int = 0) -> str:
+    """E10: a Proposed model trained at a control rate, e.g. "rate_15hz" (data/models/rate_15hz.pt), and its
+    other candidates (``control_rate.model_candidates``, other training seeds), e.g. "rate_15hz_candidate1"."""
+    return f"rate_{rate_name(period_s)}" + (f"_candidate{candidate}" if candidate else "")
 
 
 def replanned_run(model_period_s: float) -> str:

@@ -52,3 +52,20 @@ def test_a_fall_is_marked_and_counted_at_the_zmp_bound(fast):
     m = push_metrics(rec, TENSION)
     before = np.abs(rec.s[0, 1 : f + 1, 0] - rec.z_offset[0, 0]).sum()
     assert m["E_z"] == pytest.approx(before + ZMP_BOUND_M * (15 - f))
+
+
+def test_the_candidate_with_fewer_falls_then_lower_error_on_the_tuning_trials_is_chosen(fast):
+    from dpmpbkit.control import PDController
+    from dpmpbkit.loops import choose_candidate
+    from dpmpbkit.robot import humanoid_kind
+
+    push = dataclasses.replace(fast.push, pd_tuning_trials=2, steps=8)
+    plant = humanoid_kind(fast.robot, fast.shoes)
+    period = fast.robot.control_period_s
+    tuned = lambda: PDController(-0.03, 0.003, period)  # noqa: E731 (E5's tuned gains: it stands)
+    falls = lambda: PDController(3.0, 0.0, period)  # noqa: E731 (the wrong sign, far too strong: it falls)
+    choice = choose_candidate(plant, push, standing(), [falls, HoldController, tuned], seed=7)
+    assert len(choice["tuning_E_z"]) == len(choice["tuning_falls"]) == 3
+    assert choice["tuning_falls"][0] >= 1 and choice["tuning_falls"][1:] == [0, 0]
+    best = 1 + int(np.argmin(choice["tuning_E_z"][1:]))  # fewest falls first, then the lowest E_z
+    assert choice["chosen"] == best and choice["tuning_E_z"][2] < choice["tuning_E_z"][1]

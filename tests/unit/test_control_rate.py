@@ -84,7 +84,10 @@ def test_rate_names_and_the_dvc_stages_agree():
     assert rate_name(0.066) == "15hz" and rate_name(0.01) == "100hz" and rate_model_run(0.02) == "rate_50hz"
     stage = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]["rate_model"]
     own = [i for i in range(1, len(periods)) if PARAMS.control_rate.own_model(i)]
-    assert stage["foreach"] == {rate_name(periods[i]): i for i in own}
+    candidates = range(PARAMS.control_rate.model_candidates)
+    assert rate_model_run(0.066, 0) == "rate_15hz" and rate_model_run(0.066, 2) == "rate_15hz_candidate2"
+    assert stage["foreach"] == {rate_model_run(periods[i], k).removeprefix("rate_"): {"index": i, "candidate": k}
+                                for i in own for k in candidates}
     deps = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]["control_rate"]["deps"]
     models = {d for d in deps if d.startswith("data/models/rate_")}
-    assert models == {f"data/models/{rate_model_run(periods[i])}.pt" for i in own}
+    assert models == {f"data/models/{rate_model_run(periods[i], k)}.pt" for i in own for k in candidates}

@@ -172,6 +172,8 @@ class ControlRateParams:
     online_repeats: int  # per rate: online adaptations from p = 0 at the push's body state, different seeds
     online_buffer_steps: tuple[int | None, ...]  # per period: N_max = N_batch of the online update (samples)
     pd_filter_s: float  # the tuned PD reads z_x averaged over this time at every rate (control.pd_filter_steps)
+    model_candidates: int  # models trained per rate above the base from other training seeds; at each rate the
+    #   controller takes the one doing best on the tuned PD's tuning trials (loops.choose_candidate; ours)
 
     def __post_init__(self):
         _check(len(self.periods_s) >= 1, "periods_s", "needs at least one period")
@@ -187,6 +189,7 @@ class ControlRateParams:
         _check(self.trials >= 1, "trials", "must be >= 1")
         _check(self.online_repeats >= 1, "online_repeats", "must be >= 1")
         _check(self.pd_filter_s > 0, "pd_filter_s", "must be > 0")
+        _check(self.model_candidates >= 1, "model_candidates", "must be >= 1")
 
     def own_model(self, index: int) -> bool:
         """Whether the rate of ``periods_s[index]`` has a Proposed model of its own (E2's at the first)."""

@@ -6,6 +6,7 @@ adapter it is handed."""
 from .adaptation import adapt_online, online_end_points
 from .collection import collect
 from .driver import drive
-from .push import PushRecord, push_test, trial_seeds, tune_pd
+from .push import PushRecord, choose_candidate, push_test, trial_seeds, tune_pd
 
-__all__ = ["drive", "collect", "adapt_online", "online_end_points", "push_test", "PushRecord", "trial_seeds", "tune_pd"]
+__all__ = ["drive", "collect", "adapt_online", "online_end_points", "push_test", "PushRecord", "trial_seeds", "tune_pd",
+           "choose_candidate"]

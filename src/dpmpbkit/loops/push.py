@@ -158,3 +158,17 @@ def tune_pd(plant: PlantKind, push: PushParams, body: BodyState, seed: int,
                       "falls": rec.falls})
     best = min(table, key=lambda r: (r["falls"], r["E_z"]))
     return {"kp": best["kp"], "kd": best["kd"], "tuning_E_z": best["E_z"], "table": table}
+
+
+def choose_candidate(plant: PlantKind, push: PushParams, body: BodyState, factories: list, seed: int) -> dict:
+    """The controller of ``factories`` (one per trained candidate model, ours) that does best on
+    push trials of ``seed`` (the tuned PD's own tuning trials: :func:`tune_pd`'s criterion, fewest
+    falls, then lowest mean E_z), so a learned controller's free choice is made as the PD's gains
+    are. Returns the chosen index and each candidate's tuning E_z and falls."""
+    table = []
+    for factory in factories:
+        rec = push_test(plant, push, body, factory, push.force_n, push.pd_tuning_trials, push.steps, seed)
+        table.append({"E_z": float(zmp_error(rec.s, rec.z_offset, rec.fall_step).mean()), "falls": rec.falls})
+    chosen = min(range(len(table)), key=lambda k: (table[k]["falls"], table[k]["E_z"]))
+    return {"chosen": chosen, "tuning_E_z": [r["E_z"] for r in table], "tuning_falls": [r["falls"] for r in table]}
+

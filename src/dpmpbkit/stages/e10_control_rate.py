@@ -14,6 +14,10 @@ longer than a period (``pd_tuned_raw``: the plain PD), DPMPB through the rate's 
 ``train_epochs`` gives it one) with the trained p of (0, 0) at N_step = 6 and at the long horizon,
 and DPMPB through each slower rate's model re-planned every period
 (:func:`~dpmpbkit.names.replanned_run`, :class:`~dpmpbkit.control.MultiRateController`).
+A rate above the base trains ``model_candidates`` models (other training seeds, the same data):
+at every rate each DPMPB run takes the candidate with the fewest falls, then the lowest E_z, on
+the tuned PD's own tuning trials there (:func:`~dpmpbkit.loops.choose_candidate`), as the PD's
+gains are chosen; the push trials that score them are never seen by either choice.
 The servo ramps alike at every rate (:class:`~dpmpbkit.robot.servo.CommandRamp`). E_z is compared as the time
 integral of |z_x - z_x offset| (m s); at the base rate the paper's per-step sum is E5's.
 The controller's wall time per step at each setting is a benchmark
@@ -34,7 +38,7 @@ from ..config import (CollectParams, ControlParams, ControlRateParams, OnlinePar
 from ..control import (HoldController, PDController, dpmpb_controller_factory, multirate_controller_factory,
                        pd_filter_steps)
 from ..io import read_json, write_json
-from ..loops import online_end_points, push_test, trial_seeds, tune_pd
+from ..loops import choose_candidate, online_end_points, push_test, trial_seeds, tune_pd
 from ..model import OnlinePBAdapter, TrainedModel
 from ..names import rate_model_run, rate_name, replanned_run
 from ..robot import ROBOT_NAME, TENSION, BodyState, humanoid_kind
@@ -44,9 +48,18 @@ from ..seeding import stream_seed
 MEASURE_PERIOD_S = 0.01  # z_x is measured every 10 ms at every control rate, for E_z as a time integral
 
 
-def rate_model_file(index: int, period_s: float) -> str:
-    """The model file of the rate ``periods_s[index]`` (with a model of its own): E2's at the base rate."""
-    return f"{'proposed' if index == 0 else rate_model_run(period_s)}.pt"
+def rate_model_file(index: int, period_s: float, candidate: int = 0) -> str:
+    """The model file of candidate ``candidate`` of the rate ``periods_s[index]`` (with a model of its
+    own): E2's at the base rate (its one candidate)."""
+    return f"{'proposed' if index == 0 else rate_model_run(period_s, candidate)}.pt"
+
+
+def load_candidates(model_dir: str | Path, index: int, period_s: float, rate: ControlRateParams) -> list:
+    """The trained candidates of the rate ``periods_s[index]``: E2's one model at the base rate,
+    ``rate.model_candidates`` of them above it."""
+    n = rate.model_candidates if index else 1
+    return [TrainedModel.load(Path(model_dir) / rate_model_file(index, period_s, k), ROBOT_NAME, period_s)
+            for k in range(n)]
 
 
 def replanned_model_steps(model_period_s: float, period_s: float) -> int:
@@ -139,9 +152,20 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
                        "pd_tuned": lambda n=n_filter: PDController(tuned["kp"], tuned["kd"], period, filter_steps=n)}
         if n_filter > 1:  # the same gains on z_x read raw: the plain PD of one period's difference
             controllers["pd_tuned_raw"] = lambda: PDController(tuned["kp"], tuned["kd"], period)
-        horizons, trained = {}, None
+        horizons, trained, chosen = {}, None, {}
+        tuning_seed = stream_seed(seed, "rate_pd_tuning", index)  # the tuned PD's trials: they choose the candidate
+
+        def choose(run_name: str, factories: list, models: list) -> int:
+            if len(factories) == 1:
+                return 0
+            choice = choose_candidate(humanoid_kind(setting.robot, shoes), setting.push, body, factories, tuning_seed)
+            chosen[run_name] = {**choice, "models": [m.run for m in models]}
+            return choice["chosen"]
+
         if rate.own_model(index):
-            trained = TrainedModel.load(Path(model_dir) / rate_model_file(index, period), ROBOT_NAME, period)
+            candidates = load_candidates(model_dir, index, period, rate)
+            trained = candidates[choose("dpmpb", [dpmpb_controller_factory(m.model, m.pb_of(body), control)
+                                                  for m in candidates], candidates)]  # at the paper's N_step
             horizons["dpmpb"] = control.n_step  # the paper's N_step, and the long horizon where it differs
             if setting.long_horizon_steps != control.n_step:
                 horizons["dpmpb_long"] = setting.long_horizon_steps
@@ -149,18 +173,21 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
                 controllers[run_name] = dpmpb_controller_factory(trained.model, trained.pb_of(body),
                                                                  dataclasses.replace(control, n_step=n_step))
         replanned = {}
-        for model_period, model in slower.items():
-            k = replanned_model_steps(model_period, period)
-            controllers[replanned_run(model_period)] = multirate_controller_factory(model.model, model.pb_of(body), control, k)
-            replanned[replanned_run(model_period)] = {"n_step": control.n_step, "model_steps": k,
-                                                      "model_step_s": k * period, "model_period_s": model_period}
+        for model_period, models in slower.items():
+            k, run_name = replanned_model_steps(model_period, period), replanned_run(model_period)
+            factories = [multirate_controller_factory(m.model, m.pb_of(body), control, k) for m in models]
+            controllers[run_name] = factories[choose(run_name, factories, models)]
+            replanned[run_name] = {"n_step": control.n_step, "model_steps": k, "model_step_s": k * period,
+                                   "model_period_s": model_period}
         if trained is not None:
-            slower[period] = trained  # re-planned at every faster rate
+            slower[period] = candidates  # re-planned at every faster rate, chosen again there
         trial_seed = stream_seed(seed, "push_trials") if index == 0 else stream_seed(seed, "rate_push", index)
         row = {"period_s": period, "rate_hz": 1.0 / period, "own_model": trained is not None, "horizons": horizons,
                "pd_tuned": {"kp": tuned["kp"], "kd": tuned["kd"], "filter_steps": n_filter}, "runs": {}}
         if replanned:
             row["replanned"] = replanned
+        if chosen:  # run -> the candidate it took and every candidate's tuning E_z and falls
+            row["candidates"] = chosen
         traces[name], commands[name] = {}, {}
         for run_name, factory in controllers.items():
             fine = _FineZmp(int(round(MEASURE_PERIOD_S / robot.timestep_s)))
