@@ -438,7 +438,7 @@ stages:
     foreach:                          # model run (names.rate_model_run without "rate_") -> its index in
       15hz: {index: 1, candidate: 0}  #   control_rate.periods_s (each rate after the first whose train_epochs is
       15hz_candidate1: {index: 1, candidate: 1}   # not null) and candidate (control_rate.model_candidates of
-      15hz_candidate2: {index: 1, candidate: 2}   # them per rate, other training seeds)
+                                      #   them per rate, other training seeds)
     do:
       cmd: >-
         ${nb} notebooks/10_rate_model.ipynb outputs/notebooks/10_rate_model_${key}.ipynb
@@ -509,7 +509,6 @@ stages:
       - data/models/proposed.pt
       - data/models/rate_15hz.pt
       - data/models/rate_15hz_candidate1.pt
-      - data/models/rate_15hz_candidate2.pt
       - metrics/control_setup.json
     params:
       - seed

@@ -194,10 +194,11 @@ control_rate:                         # E10 (ours): the push of push.* at (0, 0)
                                       #   online.n_max); null where the rate has no model of its own
   pd_filter_s: 0.066                  # the tuned PD reads z_x averaged over this time, de/dt as its change over it
                                       #   (at 5 and 15 Hz: one period, the plain PD; report, E10)
-  model_candidates: 3                 # per rate above 5 Hz with a model: Proposed models trained from this many
+  model_candidates: 2                 # per rate above 5 Hz with a model: Proposed models trained from this many
                                       #   training seeds on the same data (ours; dvc.yaml's rate_model lists each).
                                       #   At every rate the controller takes the one with the fewest falls, then the
-                                      #   lowest E_z, on the tuned PD's own tuning trials, as the PD's gains are chosen
+                                      #   lowest E_z, on the tuned PD's own tuning trials, as the PD's gains are chosen.
+                                      #   2, not 3: a third fits no 8-min E10 and helps only at 15 Hz (e10_model_candidates)
 
 render:                               # the clips of a push trial (render stage and command; ours)
   width_px: 400

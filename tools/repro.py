@@ -35,7 +35,7 @@ from pathlib import Path
 LOGS = Path(".dvc/tmp/repro")
 # Wall seconds of a stage on a 2-core machine of this project's class: they only order the
 # stages (longest chain first), never change a result. Stages not named here: DEFAULT_S.
-ESTIMATE_S = {"rate_model@15hz": 140, "rate_model@15hz_candidate1": 140, "rate_model@15hz_candidate2": 140,
+ESTIMATE_S = {"rate_model@15hz": 140, "rate_model@15hz_candidate1": 140,
               "train@ours": 110, "train@ours_member1": 110, "train@ours_member2": 110, "train@shoes": 80,
               "generalisation": 420, "myoleg_generalisation": 330, "control_rate": 200, "push": 60}
 DEFAULT_S = 40
