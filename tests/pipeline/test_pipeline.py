@@ -185,7 +185,7 @@ def test_every_executed_notebook_shows_its_figures(pipeline):
     executed = sorted((pipeline / "outputs/notebooks").glob("*.ipynb"))
     lock = yaml.safe_load((pipeline / "dvc.lock").read_text())["stages"]
     listed = {o["path"] for stage in lock.values() for o in stage.get("outs", []) if o["path"].endswith(".ipynb")}
-    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 41  # 8 trainings, 1 rate model; E11: 17 on MyoLeg
+    assert {str(n.relative_to(pipeline)) for n in executed} == listed and len(listed) == 42  # 8 trainings, 2 rate models; E11: 17 on MyoLeg
     # the summary is tables only; the report is Markdown that links the figure files
     for nb in (n for n in executed if n.name not in ("08_summary.ipynb", "12_report.ipynb")):
         doc = json.loads(nb.read_text())
