@@ -63,11 +63,12 @@ def _time_parts(trainer, name: str, s_win, u_win, k_win, steps: int) -> tuple[fl
     return t1 - t0, t2 - t1, time.perf_counter() - t2
 
 
-def products_ms(step, batch: int, length: int, repeats: int = 30) -> float:
-    """Median ms of only the matrix products one plain compiled step does (forward: every layer
-    over the B x L rows, the LSTM's recurrent part per time step; backward: each weight's gradient
-    and each input's), by the same kernels on arrays of the same shapes, all in one compiled call:
-    the floor that the rest of a step (tanh, the gates, AdamW, Python) sits on."""
+def products_timer(step, batch: int, length: int):
+    """A function that runs only the matrix products one plain compiled step does and returns its
+    seconds (forward: every layer over the B x L rows, the LSTM's recurrent part per time step;
+    backward: each weight's gradient and each input's), by the same kernels on arrays of the same
+    shapes, all in one compiled call: the floor that the rest of a step (tanh, the gates, AdamW,
+    Python) sits on."""
     from numba import njit
     from numba.typed import List
 
@@ -94,13 +95,45 @@ def products_ms(step, batch: int, length: int, repeats: int = 30) -> float:
         nn += [(h, w, np.zeros_like(da)), (da, w_t, np.zeros_like(h))] * length
         tn.append((rand(rows, w.shape[0]), rand(rows, w.shape[1]), np.zeros_like(w)))
     lists = [List(t[i] for t in group) for group in (nn, tn) for i in range(3)]
-    times = []
-    for i in range(repeats + 3):
+    run(*lists)  # compiles
+
+    def seconds() -> float:
         t0 = time.perf_counter()
         run(*lists)
-        if i >= 3:  # the first call compiles
-            times.append(time.perf_counter() - t0)
-    return float(np.median(times) * 1e3)
+        return time.perf_counter() - t0
+    return seconds
+
+
+def core_gemm_gflops(size: int = 1024, repeats: int = 3) -> float:
+    """GFLOP/s of a float32 (size x size) @ (size x size) product on one thread, the best of
+    numpy's BLAS and PyTorch's (MKL), median of ``repeats``: what one core does at its best, the
+    ceiling of any trainer's matrix products (a training step's are far smaller)."""
+    import torch
+    from threadpoolctl import threadpool_limits
+
+    rng = np.random.default_rng(0)
+    a, b = rng.random((size, size), dtype=np.float32), rng.random((size, size), dtype=np.float32)
+    c = np.empty_like(a)
+    ta, tb, tc = torch.from_numpy(a), torch.from_numpy(b), torch.from_numpy(c)
+    best = 0.0
+    with threadpool_limits(1):
+        for product in (lambda: np.matmul(a, b, out=c), lambda: torch.mm(ta, tb, out=tc)):
+            product()  # warm
+            times = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                product()
+                times.append(time.perf_counter() - t0)
+            best = max(best, 2 * size ** 3 / float(np.median(times)) / 1e9)
+    return best
+
+
+def least_macs(model) -> int:
+    """Multiply-adds per sample and step that any trainer of this loss must do: the forward pass,
+    every weight's gradient, and every layer's input gradient but the input layer's (whose
+    inputs are data; only p's few columns need it, left out here): a lower bound."""
+    first = next(m for m in model.encoder.modules() if hasattr(m, "in_features"))
+    return 3 * forward_macs(model) - first.in_features * first.out_features
 
 
 BLOCK = 25  # steps of one trainer before the other's: each runs as in training, warm, and a drift hits both
@@ -134,9 +167,14 @@ def bench_train_step(params, steps: int = 150, data=None) -> dict:
     open_loop = max([r.open_loop_steps for r in params.train_runs.values()], default=0)
     out = {"data": source, "batch": tp.batch_size, "sequence_length": tp.sequence_length,
            "forward_macs_per_sample_step": forward_macs(model), "runs": {}}
+    # between the blocks, the products alone and the core's GEMM peak: a change of the machine's speed hits them too
+    products_alone, peaks = products_timer(trainers["compiled"], tp.batch_size, tp.sequence_length), []
+    product_s: list[float] = []
     for run, steps_ol in (("plain", 0), (f"open_loop_{open_loop}", open_loop)):
         parts: dict[str, list] = {name: [] for name in trainers}
         for block in range(-1, -(-steps // BLOCK)):  # block -1: the warm-up
+            peaks.append(core_gemm_gflops())
+            product_s += [products_alone() for _ in range(3)]
             batches = [starts[rng.integers(len(starts), size=tp.batch_size)][:, None] + offsets for _ in range(BLOCK)]
             for name, trainer in trainers.items():
                 for idx in batches:
@@ -152,13 +190,18 @@ def bench_train_step(params, steps: int = 150, data=None) -> dict:
             out["runs"][run][name] = {"forward_ms": float(ms[0]), "backward_ms": float(ms[1]), "adamw_ms": float(ms[2]),
                                       "step_ms": step_ms, "gflops": float(2 * macs / (step_ms * 1e-3) / 1e9)}
         out["runs"][run]["speedup"] = out["runs"][run]["autograd"]["step_ms"] / out["runs"][run]["compiled"]["step_ms"]
-    products = products_ms(trainers["compiled"], tp.batch_size, tp.sequence_length)
+    products = float(np.median(product_s) * 1e3)
     plain = out["runs"]["plain"]
     flop = 2 * 3 * out["forward_macs_per_sample_step"] * tp.batch_size * tp.sequence_length  # a plain step's
     target_ms = plain["autograd"]["step_ms"] / 5
     out["products"] = {"plain_ms": products, "gflops": flop / (products * 1e-3) / 1e9,
                        "speedup_bound": plain["autograd"]["step_ms"] / products,
                        "target_ms": target_ms, "target_gflops": flop / (target_ms * 1e-3) / 1e9}
+    peak = float(np.median(peaks))
+    least_ms = 2 * least_macs(model) * tp.batch_size * tp.sequence_length / (peak * 1e9) * 1e3
+    out["core"] = {"gemm_gflops": peak, "least_plain_ms": least_ms,
+                   "speedup_bound": plain["autograd"]["step_ms"] / least_ms,
+                   "target_over_peak": out["products"]["target_gflops"] / peak}
     return out
 
 
@@ -179,4 +222,9 @@ def print_train_step(params) -> dict:
     print(f"  the matrix products alone of a plain step: {q['plain_ms']:.2f} ms ({q['gflops']:.0f} GFLOP/s); 5 x autograd "
           f"would be {q['target_ms']:.2f} ms a step ({q['target_gflops']:.0f} GFLOP/s); products-only bound "
           f"{q['speedup_bound']:.2f} x")
+    c = r["core"]
+    print(f"  this core's float32 GEMM peak (1024^3, one thread, best of numpy's BLAS and PyTorch's): "
+          f"{c['gemm_gflops']:.0f} GFLOP/s; at that rate a plain step's least work takes {c['least_plain_ms']:.2f} ms: "
+          f"at most {c['speedup_bound']:.2f} x the autograd step on one core (5 x needs "
+          f"{c['target_over_peak']:.2f} x the peak)")
     return r
