@@ -259,7 +259,8 @@ def record_times(todo: set[str], nodes: list[str], seconds: dict[str, float], wa
     from dpmpbkit.stages.report import run_times_text
 
     record = {"cpu": cpu_model(), "jobs": jobs, "wall_s": round(wall, 1),
-              "stages_s": {n: seconds[n] for n in sorted(nodes)}}
+              "stages_s": {n: seconds[n] for n in sorted(nodes)},
+              "stage_cores": {n: cores_of(n) for n in sorted(nodes) if cores_of(n) > 1}}  # the rest: one each
     tests = LOGS.parent / "test_seconds.json"  # pytest's last whole run (tests/conftest.py)
     if tests.exists():
         record.update({k: v for k, v in json.loads(tests.read_text()).items() if k in ("test_s", "tests")})

@@ -99,3 +99,14 @@ def test_an_ablation_table_gives_mean_and_se_over_seeds_and_names_the_gaps_beyon
     text = report.ablations_table(tmp_path)
     assert "| a=2 | 3 | 2 ± 0.058 |" in text, text
     assert "Against `a=1`, beyond two standard errors over seeds: `a=2` higher on `x/e`." in text
+
+
+def test_the_stage_budget_counts_a_worker_pool_at_its_cores_and_keeps_trainings_apart(tmp_path):
+    (tmp_path / "pipeline_times.json").write_text(json.dumps({
+        "cpu": "x", "jobs": 2, "wall_s": 600.0, "stage_cores": {"generalisation": 2},
+        "stages_s": {"train@ours": 120.0, "myoleg_train@random": 60.0, "rate_model@15hz": 60.0,
+                     "generalisation": 300.0, "push": 60.0}}))
+    text = report.stage_budget_table(tmp_path)
+    assert "| trainings (`train@…`, `myoleg_train@…`, `rate_model@…`) | 3 | 4.0 | 2.0 |" in text, text
+    assert "| every other stage | 2 | 11.0 | 5.5 |" in text, text  # E9 300 s on 2 cores: 10 core-min
+    assert "| all | 5 | 15.0 | 7.5 |" in text and "`generalisation` 2" in text, text

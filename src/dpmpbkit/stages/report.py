@@ -136,6 +136,30 @@ def stage_times_table(metrics_dir: Path) -> str:
               f"{sum(t['stages_s'].values()) / 60:.1f} min of stage time; CPU: {cpu_of(t)}.")
 
 
+TRAINING_STAGES = ("train@", "myoleg_train@", "rate_model@")  # dvc.yaml's stages that train a DPMPB
+
+
+def stage_budget_table(metrics_dir: Path) -> str:
+    """The recorded run's core time, trainings against the rest (a stage with a worker pool counted
+    at its cores), and the wall time the rest alone would take on the run's cores with every
+    training free: what a faster trainer can and cannot take off ``make repro``."""
+    path = metrics_dir / "pipeline_times.json"
+    if not path.exists():
+        return "No run recorded (`python tools/repro.py --record` writes metrics/pipeline_times.json)."
+    t = json.loads(path.read_text())
+    cores = t.get("stage_cores", {})
+    core_s = {n: s * cores.get(n, 1) for n, s in t["stages_s"].items()}
+    training = {n for n in core_s if n.startswith(TRAINING_STAGES)}
+    groups = [("trainings (`" + "…`, `".join(TRAINING_STAGES) + "…`)", training),
+              ("every other stage", set(core_s) - training), ("all", set(core_s))]
+    rows = [[what, len(names), f"{sum(core_s[n] for n in names) / 60:.1f}",
+             f"{sum(core_s[n] for n in names) / 60 / t['jobs']:.1f}"] for what, names in groups]
+    pooled = ", ".join(f"`{n}` {c}" for n, c in sorted(cores.items())) or "none recorded"
+    return (_table(["stages", "n", "core time [min]", f"at least, on {t['jobs']} cores [min of wall]"], rows)
+            + f"\n\nWorker pools counted at their cores: {pooled}. The recorded run took "
+              f"{t['wall_s'] / 60:.1f} min of wall time.")
+
+
 def run_times_text(metrics_dir: Path) -> str:
     """The README's run times of its two commands, from metrics/pipeline_times.json."""
     path = metrics_dir / "pipeline_times.json"
@@ -205,6 +229,7 @@ def run(template_path: str | Path, metrics_dir: str | Path, params_path: str | P
               "designs": lambda: designs_table(metrics_dir, designs),
               "bench": lambda: bench_table(metrics_dir),
               "stage_times": lambda: stage_times_table(metrics_dir),
+              "stage_budget": lambda: stage_budget_table(metrics_dir),
               "ablations": lambda: ablations_table(metrics_dir),
               "body_changes": lambda: body_changes_table(metrics_dir),
               "body_changes_largest": lambda: body_changes_largest(metrics_dir),
