@@ -10,6 +10,7 @@ differ by seeded sensor noise and push phase.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -144,31 +145,30 @@ def tune_pd(plant: PlantKind, push: PushParams, body: BodyState, seed: int,
     """The strongest PD we can honestly make: grid search of (K_P, K_D) on push trials of their own seed,
     the PD reading z_x through its filter of ``filter_steps`` periods (:class:`PDController`).
 
-    Returns the best gains (fewest falls, then lowest mean E_z) and the table of every pair.
+    Returns the best gains (fewest falls, then lowest mean E_z: :func:`choose_candidate`) and the
+    table of every pair.
     """
-    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
-
-    period = plant.control_period_s
-    table = []
-    for kp, kd in tqdm(list(itertools.product(push.pd_tuning_kp, push.pd_tuning_kd)), desc="tune PD",
-                       disable=not progress):
-        rec = push_test(plant, push, body, lambda: PDController(kp, kd, period, filter_steps=filter_steps),
-                        push.force_n, push.pd_tuning_trials, push.steps, seed)
-        table.append({"kp": kp, "kd": kd, "E_z": float(zmp_error(rec.s, rec.z_offset, rec.fall_step).mean()),
-                      "falls": rec.falls})
-    best = min(table, key=lambda r: (r["falls"], r["E_z"]))
+    gains = list(itertools.product(push.pd_tuning_kp, push.pd_tuning_kd))
+    factories = [functools.partial(PDController, kp, kd, plant.control_period_s, filter_steps=filter_steps)
+                 for kp, kd in gains]
+    choice = choose_candidate(plant, push, body, factories, seed, progress=progress, label="tune PD")
+    table = [{"kp": kp, "kd": kd, "E_z": e_z, "falls": falls}
+             for (kp, kd), e_z, falls in zip(gains, choice["tuning_E_z"], choice["tuning_falls"])]
+    best = table[choice["chosen"]]
     return {"kp": best["kp"], "kd": best["kd"], "tuning_E_z": best["E_z"], "table": table}
 
 
-def choose_candidate(plant: PlantKind, push: PushParams, body: BodyState, factories: list, seed: int) -> dict:
-    """The controller of ``factories`` (one per trained candidate model, ours) that does best on
-    push trials of ``seed`` (the tuned PD's own tuning trials: :func:`tune_pd`'s criterion, fewest
-    falls, then lowest mean E_z), so a learned controller's free choice is made as the PD's gains
-    are. Returns the chosen index and each candidate's tuning E_z and falls."""
+def choose_candidate(plant: PlantKind, push: PushParams, body: BodyState, factories: list, seed: int,
+                     progress: bool = False, label: str = "candidates") -> dict:
+    """The controller of ``factories`` (the PD's gain pairs; or one per trained candidate model, ours)
+    that does best on push trials of ``seed`` (``push.pd_tuning_trials`` of them): fewest falls,
+    then lowest mean E_z, the first of equals; so a learned controller's free choice is made as the
+    PD's gains are. Returns the chosen index and each candidate's tuning E_z and falls."""
+    from tqdm import tqdm  # text bars (CLI); notebooks pass progress=False
+
     table = []
-    for factory in factories:
+    for factory in tqdm(factories, desc=label, disable=not progress):
         rec = push_test(plant, push, body, factory, push.force_n, push.pd_tuning_trials, push.steps, seed)
         table.append({"E_z": float(zmp_error(rec.s, rec.z_offset, rec.fall_step).mean()), "falls": rec.falls})
     chosen = min(range(len(table)), key=lambda k: (table[k]["falls"], table[k]["E_z"]))
     return {"chosen": chosen, "tuning_E_z": [r["E_z"] for r in table], "tuning_falls": [r["falls"] for r in table]}
-

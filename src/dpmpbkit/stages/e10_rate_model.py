@@ -30,9 +30,9 @@ class RateModelResult:
     setting: RateSetting
 
 
-def run(index: int, candidate: int, seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_params: CollectParams,
-        model: ModelParams, train: TrainParams, push: PushParams, rate: ControlRateParams,
-        progress: bool = True) -> RateModelResult:
+def run(index: int, candidate: int, seed: int, robot: RobotParams, shoes: dict[str, ShoeParams],
+        collect_params: CollectParams, model: ModelParams, train: TrainParams, push: PushParams,
+        rate: ControlRateParams, progress: bool = True) -> RateModelResult:
     """Collect with the Proposed policy in E1's 9 body states at period ``rate.periods_s[index]``
     and train candidate ``candidate`` of its Proposed models (the paper's 1-step loss) on it: the
     same data for every candidate, a training seed of its own."""
