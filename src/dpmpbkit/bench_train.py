@@ -63,12 +63,29 @@ def _time_parts(trainer, name: str, s_win, u_win, k_win, steps: int) -> tuple[fl
     return t1 - t0, t2 - t1, time.perf_counter() - t2
 
 
+def _products(step, batch: int, length: int) -> tuple[list, list]:
+    """The matrix products of one plain compiled step, on random arrays of their shapes: (x, w, y)
+    of y += x @ w (forward: every layer over the B x L rows, the LSTM's recurrent part per time
+    step; backward: each input's gradient) and (x, g, dw) of dw += x^T @ g (each weight's gradient)."""
+    rng = np.random.default_rng(0)
+    rand = lambda *shape: rng.random(shape, dtype=np.float32)  # noqa: E731
+    rows = batch * length
+    nn, tn = [], []
+    for w in [w for k in ("enc_w", "wih", "dec_w") for w in step.w[k]]:
+        x, g = rand(rows, w.shape[0]), rand(rows, w.shape[1])
+        nn += [(x, w, np.zeros_like(g)), (g, np.ascontiguousarray(w.T), np.zeros_like(x))]
+        tn.append((x, g, np.zeros_like(w)))
+    for w in step.w["whh"]:  # per time step: h @ W_hh forward, da @ W_hh^T backward; the gradient over all rows
+        h, da, w_t = rand(batch, w.shape[0]), rand(batch, w.shape[1]), np.ascontiguousarray(w.T)
+        nn += [(h, w, np.zeros_like(da)), (da, w_t, np.zeros_like(h))] * length
+        tn.append((rand(rows, w.shape[0]), rand(rows, w.shape[1]), np.zeros_like(w)))
+    return nn, tn
+
+
 def products_timer(step, batch: int, length: int):
-    """A function that runs only the matrix products one plain compiled step does and returns its
-    seconds (forward: every layer over the B x L rows, the LSTM's recurrent part per time step;
-    backward: each weight's gradient and each input's), by the same kernels on arrays of the same
-    shapes, all in one compiled call: the floor that the rest of a step (tanh, the gates, AdamW,
-    Python) sits on."""
+    """A function that runs only the matrix products one plain compiled step does (:func:`_products`)
+    and returns its seconds, by the same kernels, all in one compiled call: the floor that the rest
+    of a step (tanh, the gates, AdamW, Python) sits on."""
     from numba import njit
     from numba.typed import List
 
@@ -82,25 +99,30 @@ def products_timer(step, batch: int, length: int):
         for i in range(len(tn_a)):
             _accumulate_tn(tn_a[i], tn_b[i], tn_c[i])
 
-    rng = np.random.default_rng(0)
-    rand = lambda *shape: rng.random(shape, dtype=np.float32)  # noqa: E731
-    rows = batch * length
-    nn, tn = [], []  # (x, w, y) of y += x @ w; (x, g, dw) of dw += x^T @ g
-    for w in [w for k in ("enc_w", "wih", "dec_w") for w in step.w[k]]:
-        x, g = rand(rows, w.shape[0]), rand(rows, w.shape[1])
-        nn += [(x, w, np.zeros_like(g)), (g, np.ascontiguousarray(w.T), np.zeros_like(x))]
-        tn.append((x, g, np.zeros_like(w)))
-    for w in step.w["whh"]:  # per time step: h @ W_hh forward, da @ W_hh^T backward; the gradient over all rows
-        h, da, w_t = rand(batch, w.shape[0]), rand(batch, w.shape[1]), np.ascontiguousarray(w.T)
-        nn += [(h, w, np.zeros_like(da)), (da, w_t, np.zeros_like(h))] * length
-        tn.append((rand(rows, w.shape[0]), rand(rows, w.shape[1]), np.zeros_like(w)))
-    lists = [List(t[i] for t in group) for group in (nn, tn) for i in range(3)]
+    lists = [List(t[i] for t in group) for group in _products(step, batch, length) for i in range(3)]
     run(*lists)  # compiles
 
     def seconds() -> float:
         t0 = time.perf_counter()
         run(*lists)
         return time.perf_counter() - t0
+    return seconds
+
+
+def blas_products_timer(step, batch: int, length: int):
+    """As :func:`products_timer`, the same products through numpy's BLAS (one thread, each product
+    written, not added, one call each): what a trainer built on BLAS would pay for them."""
+    from threadpoolctl import threadpool_limits
+
+    nn, tn = _products(step, batch, length)
+    tn = [(np.asarray(x).T, g, dw) for x, g, dw in tn]
+
+    def seconds() -> float:
+        with threadpool_limits(1):
+            t0 = time.perf_counter()
+            for x, w, y in nn + tn:
+                np.matmul(x, w, out=y)
+            return time.perf_counter() - t0
     return seconds
 
 
@@ -169,12 +191,15 @@ def bench_train_step(params, steps: int = 150, data=None) -> dict:
            "forward_macs_per_sample_step": forward_macs(model), "runs": {}}
     # between the blocks, the products alone and the core's GEMM peak: a change of the machine's speed hits them too
     products_alone, peaks = products_timer(trainers["compiled"], tp.batch_size, tp.sequence_length), []
+    by_blas = blas_products_timer(trainers["compiled"], tp.batch_size, tp.sequence_length)
     product_s: list[float] = []
+    blas_s: list[float] = []
     for run, steps_ol in (("plain", 0), (f"open_loop_{open_loop}", open_loop)):
         parts: dict[str, list] = {name: [] for name in trainers}
         for block in range(-1, -(-steps // BLOCK)):  # block -1: the warm-up
             peaks.append(core_gemm_gflops())
             product_s += [products_alone() for _ in range(3)]
+            blas_s += [by_blas() for _ in range(3)]
             batches = [starts[rng.integers(len(starts), size=tp.batch_size)][:, None] + offsets for _ in range(BLOCK)]
             for name, trainer in trainers.items():
                 for idx in batches:
@@ -199,7 +224,9 @@ def bench_train_step(params, steps: int = 150, data=None) -> dict:
                        "target_ms": target_ms, "target_gflops": flop / (target_ms * 1e-3) / 1e9}
     peak = float(np.median(peaks))
     least_ms = 2 * least_macs(model) * tp.batch_size * tp.sequence_length / (peak * 1e9) * 1e3
-    out["core"] = {"gemm_gflops": peak, "least_plain_ms": least_ms,
+    blas_ms = float(np.median(blas_s) * 1e3)
+    out["core"] = {"gemm_gflops": peak, "least_plain_ms": least_ms, "blas_products_ms": blas_ms,
+                   "blas_speedup_bound": plain["autograd"]["step_ms"] / blas_ms,
                    "speedup_bound": plain["autograd"]["step_ms"] / least_ms,
                    "target_over_peak": out["products"]["target_gflops"] / peak}
     return out
@@ -227,4 +254,6 @@ def print_train_step(params) -> dict:
           f"{c['gemm_gflops']:.0f} GFLOP/s; at that rate a plain step's least work takes {c['least_plain_ms']:.2f} ms: "
           f"at most {c['speedup_bound']:.2f} x the autograd step on one core (5 x needs "
           f"{c['target_over_peak']:.2f} x the peak)")
+    print(f"  the same products through numpy's BLAS: {c['blas_products_ms']:.2f} ms, so a BLAS-built step could be at "
+          f"most {c['blas_speedup_bound']:.2f} x the autograd step")
     return r

@@ -35,3 +35,5 @@ def test_each_part_of_a_step_is_timed_for_both_trainers_and_both_kinds_of_run():
     assert c["gemm_gflops"] > 0 and c["speedup_bound"] == r["runs"]["plain"]["autograd"]["step_ms"] / c["least_plain_ms"]
     assert c["least_plain_ms"] < r["runs"]["plain"]["compiled"]["step_ms"]  # no trainer beats the bound
     assert c["target_over_peak"] == q["target_gflops"] / c["gemm_gflops"]
+    assert c["blas_products_ms"] > 0 and c["blas_speedup_bound"] == r["runs"]["plain"]["autograd"]["step_ms"] / c[
+        "blas_products_ms"]
