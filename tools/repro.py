@@ -260,7 +260,8 @@ def record_times(todo: set[str], nodes: list[str], seconds: dict[str, float], wa
 
     record = {"cpu": cpu_model(), "jobs": jobs, "wall_s": round(wall, 1),
               "stages_s": {n: seconds[n] for n in sorted(nodes)},
-              "stage_cores": {n: cores_of(n) for n in sorted(nodes) if cores_of(n) > 1}}  # the rest: one each
+              # the stages with a worker pool of more than one process; every other stage runs on one core
+              "stage_cores": {n: c for n in sorted(WORKERS_KEY) if n in nodes and (c := cores_of(n)) > 1}}
     tests = LOGS.parent / "test_seconds.json"  # pytest's last whole run (tests/conftest.py)
     if tests.exists():
         record.update({k: v for k, v in json.loads(tests.read_text()).items() if k in ("test_s", "tests")})

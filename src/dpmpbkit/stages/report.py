@@ -123,12 +123,20 @@ def bench_table(metrics_dir: Path) -> str:
             + f"\n\nCPU: {cpu_of(b)}; one thread.")
 
 
+NOT_RECORDED = "No run recorded (`python tools/repro.py --record` writes metrics/pipeline_times.json)."
+
+
+def _pipeline_times(metrics_dir: Path) -> dict | None:
+    """metrics/pipeline_times.json (the last recorded full run), or None before the first."""
+    path = metrics_dir / "pipeline_times.json"
+    return json.loads(path.read_text()) if path.exists() else None
+
+
 def stage_times_table(metrics_dir: Path) -> str:
     """The pipeline's stage wall times of the last recorded full run (``tools/repro.py --record``)."""
-    path = metrics_dir / "pipeline_times.json"
-    if not path.exists():
-        return "No run recorded (`python tools/repro.py --record` writes metrics/pipeline_times.json)."
-    t = json.loads(path.read_text())
+    t = _pipeline_times(metrics_dir)
+    if t is None:
+        return NOT_RECORDED
     stages = sorted(t["stages_s"].items(), key=lambda kv: -kv[1])
     rows = [[f"`{name}`", f"{seconds:.0f}"] for name, seconds in stages]
     return (_table(["stage", "wall time [s]"], rows)
@@ -143,10 +151,9 @@ def stage_budget_table(metrics_dir: Path) -> str:
     """The recorded run's core time, trainings against the rest (a stage with a worker pool counted
     at its cores), and the wall time the rest alone would take on the run's cores with every
     training free: what a faster trainer can and cannot take off ``make repro``."""
-    path = metrics_dir / "pipeline_times.json"
-    if not path.exists():
-        return "No run recorded (`python tools/repro.py --record` writes metrics/pipeline_times.json)."
-    t = json.loads(path.read_text())
+    t = _pipeline_times(metrics_dir)
+    if t is None:
+        return NOT_RECORDED
     cores = t.get("stage_cores", {})
     core_s = {n: s * cores.get(n, 1) for n, s in t["stages_s"].items()}
     training = {n for n in core_s if n.startswith(TRAINING_STAGES)}
@@ -162,10 +169,9 @@ def stage_budget_table(metrics_dir: Path) -> str:
 
 def run_times_text(metrics_dir: Path) -> str:
     """The README's run times of its two commands, from metrics/pipeline_times.json."""
-    path = metrics_dir / "pipeline_times.json"
-    if not path.exists():
+    t = _pipeline_times(metrics_dir)
+    if t is None:
         return "Run times: none recorded yet (`python tools/repro.py --record`)."
-    t = json.loads(path.read_text())
     test = (f"`make test`: {t['test_s'] / 60:.1f} min of pytest ({t['tests']} tests, both cores)"
             if "test_s" in t else "`make test`: no test run recorded")
     return (f"Measured on {cpu_of(t)}: `make repro`: {t['wall_s'] / 60:.1f} min for all {len(t['stages_s'])} "
