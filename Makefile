@@ -36,7 +36,7 @@ repro: setup
 	@echo
 	@dvc metrics show metrics/summary.json
 	@echo
-	@# the reproduction check; informative here (another CPU moves numbers a little): make verify fails on it
+	@# the reproduction check, its verdict last; informative here (make verify fails on FAILED)
 	-@$(PY) -m dpmpbkit verify
 
 verify: setup

@@ -24,6 +24,7 @@ stages:
         - notebooks/01_collect.ipynb
         - tools/run_notebook.py
         - src/dpmpbkit/__init__.py
+        - src/dpmpbkit/numerics.py
         - src/dpmpbkit/analysis/__init__.py
         - src/dpmpbkit/analysis/metrics.py
         - src/dpmpbkit/analysis/pb_space.py
@@ -65,6 +66,7 @@ stages:
       - notebooks/01_collect.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -100,10 +102,12 @@ stages:
     cmd: >-
       ${nb} notebooks/01_collect.ipynb outputs/notebooks/01_collect_drawn.ipynb
       -p method proposed -p experiment drawn -p out_path data/collect/drawn.npz
+      -p metrics_path metrics/collect_drawn.json
     deps:
       - notebooks/01_collect.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -134,6 +138,9 @@ stages:
     outs:
       - data/collect/drawn.npz
       - outputs/notebooks/01_collect_drawn.ipynb
+    metrics:
+      - metrics/collect_drawn.json:
+          cache: false
 
   collect_summary:
     cmd: ${nb} notebooks/01_collect_summary.ipynb outputs/notebooks/01_collect_summary.ipynb
@@ -141,6 +148,7 @@ stages:
       - notebooks/01_collect_summary.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -179,6 +187,7 @@ stages:
         - notebooks/02_train.ipynb
         - tools/run_notebook.py
         - src/dpmpbkit/__init__.py
+        - src/dpmpbkit/numerics.py
         - src/dpmpbkit/analysis/__init__.py
         - src/dpmpbkit/analysis/pb_space.py
         - src/dpmpbkit/analysis/plotting.py
@@ -213,6 +222,7 @@ stages:
       - notebooks/03_pb_map.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/pb_space.py
       - src/dpmpbkit/analysis/plotting.py
@@ -250,6 +260,7 @@ stages:
       - notebooks/04_online.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -292,6 +303,7 @@ stages:
       - notebooks/05_push.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -342,6 +354,7 @@ stages:
       - notebooks/06_shoes.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -386,6 +399,7 @@ stages:
       - notebooks/07_generalisation.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -448,6 +462,7 @@ stages:
         - notebooks/10_rate_model.ipynb
         - tools/run_notebook.py
         - src/dpmpbkit/__init__.py
+        - src/dpmpbkit/numerics.py
         - src/dpmpbkit/analysis/__init__.py
         - src/dpmpbkit/analysis/metrics.py
         - src/dpmpbkit/analysis/pb_space.py
@@ -489,6 +504,7 @@ stages:
       - notebooks/11_control_rate.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -537,6 +553,7 @@ stages:
       - notebooks/08_summary.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/claims.py
       - src/dpmpbkit/analysis/metrics.py
@@ -577,6 +594,7 @@ stages:
       - notebooks/12_report.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/claims.py
       - src/dpmpbkit/analysis/metrics.py
@@ -623,6 +641,7 @@ stages:
       - notebooks/09_render.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/clips.py
       - src/dpmpbkit/analysis/metrics.py
@@ -667,6 +686,7 @@ stages:
         - notebooks/01_collect.ipynb
         - tools/run_notebook.py
         - src/dpmpbkit/__init__.py
+        - src/dpmpbkit/numerics.py
         - src/dpmpbkit/analysis/__init__.py
         - src/dpmpbkit/analysis/metrics.py
         - src/dpmpbkit/analysis/pb_space.py
@@ -701,6 +721,7 @@ stages:
         - notebooks/02_train.ipynb
         - tools/run_notebook.py
         - src/dpmpbkit/__init__.py
+        - src/dpmpbkit/numerics.py
         - src/dpmpbkit/analysis/__init__.py
         - src/dpmpbkit/analysis/pb_space.py
         - src/dpmpbkit/analysis/plotting.py
@@ -739,6 +760,7 @@ stages:
       - notebooks/01_collect_summary.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -775,6 +797,7 @@ stages:
       - notebooks/03_pb_map.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/pb_space.py
       - src/dpmpbkit/analysis/plotting.py
@@ -816,6 +839,7 @@ stages:
       - notebooks/04_online.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -858,6 +882,7 @@ stages:
       - notebooks/13_body_changes.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -897,6 +922,7 @@ stages:
       - notebooks/09_render.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/clips.py
       - src/dpmpbkit/analysis/metrics.py
@@ -939,6 +965,7 @@ stages:
       - notebooks/05_push.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -985,10 +1012,12 @@ stages:
     cmd: >-
       ${nb} notebooks/01_collect.ipynb outputs/notebooks/myoleg_01_collect_drawn.ipynb
       -p method proposed -p experiment drawn -p robot myoleg -p out_path data/myoleg/collect/drawn.npz
+      -p metrics_path metrics/myoleg_collect_drawn.json
     deps:
       - notebooks/01_collect.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py
@@ -1012,6 +1041,9 @@ stages:
     outs:
       - data/myoleg/collect/drawn.npz
       - outputs/notebooks/myoleg_01_collect_drawn.ipynb
+    metrics:
+      - metrics/myoleg_collect_drawn.json:
+          cache: false
 
   myoleg_generalisation:              # E9 on MyoLeg (E11)
     cmd: >-
@@ -1024,6 +1056,7 @@ stages:
       - notebooks/07_generalisation.ipynb
       - tools/run_notebook.py
       - src/dpmpbkit/__init__.py
+      - src/dpmpbkit/numerics.py
       - src/dpmpbkit/analysis/__init__.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/pb_space.py

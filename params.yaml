@@ -148,6 +148,8 @@ drawn_states:                         # ours (E9): the body states of our design
   ankle_offset_range_deg: [-5.0, 5.0]
   placement: stratum                  # stratum: each value uniform inside its stratum; lattice: on n evenly
                                       #   spaced levels from low to high, both ends included (README)
+  standing_check_steps: 25            # a drawn state must stand this many periods at theta_ref = 0 (5 s), else it
+                                      #   is redrawn in its strata (metrics/collect_drawn.json lists redraws)
 
 generalisation:                       # E9 (ours): the push of push.* at a grid of body states, trained or not
   spine_pitch_deg: [-5.0, -2.5, 0.0, 2.5, 5.0]
@@ -283,6 +285,7 @@ myoleg_study:                         # E11: the study on MyoLeg; theta constant
     spine_pitch_range_deg: [-5.0, 5.0]
     ankle_offset_range_deg: [-1.0, 1.0]
     placement: stratum
+    standing_check_steps: 25
   generalisation:                     # E9 on MyoLeg: our best design (ours) against None and the tuned PD
     spine_pitch_deg: [-5.0, -2.5, 0.0, 2.5, 5.0]
     ankle_offset_deg: [-1.0, -0.5, 0.0, 0.5, 1.0]

@@ -17,9 +17,9 @@ metrics/pipeline_times.json (committed; the report's Performance table reads it)
 
 Before any stage runs, params.yaml is checked (`python -m dpmpbkit check-params`) and every
 source notebook is read: a bad value stops here, with one line and status 2, while every
-output is still in place. DVC deletes a stage's outputs before it runs the stage; when the
-stage fails, its previous outputs are put back (`dvc checkout --force` from DVC's cache, and
-`git checkout` for the metrics and figures git keeps), and a line says so.
+output is still in place. DVC deletes a stage's outputs before it runs the stage; they are copied aside first, and
+when the stage fails they are put back as they were in the work tree (this run's files, not
+the committed ones), and a line says so.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import shutil
 import subprocess
 import sys
 import time
@@ -57,23 +58,54 @@ def preflight() -> str | None:
     return None
 
 
-def restore(stage: str) -> str:
-    """Put back the outputs that ``stage`` had before it failed: DVC's cache for the cached
-    ones, git for the metrics and figures it tracks. Returns what was done, in words."""
+def stage_outputs(stage: str) -> list[str]:
+    """The output paths of ``stage`` (outs, metrics and plots) as dvc.lock records them (none before its first run)."""
     import yaml
 
     lock = Path("dvc.lock")
-    entry = (yaml.safe_load(lock.read_text()) or {}).get("stages", {}).get(stage) if lock.exists() else None
-    if not entry:
-        return f"{stage} has no earlier outputs to put back (not in dvc.lock)"
-    subprocess.run(["dvc", "checkout", "--force", "--quiet", stage], capture_output=True)
-    paths = [out["path"] for out in entry.get("outs", [])]
-    tracked = subprocess.run(["git", "ls-files", "--", *paths], capture_output=True, text=True).stdout.split()
-    if tracked:
-        subprocess.run(["git", "checkout", "--", *tracked], capture_output=True)
-    missing = [p for p in paths if not Path(p).exists()]
-    return (f"put back the previous outputs of {stage} (dvc checkout --force; git checkout of {len(tracked)} "
-            f"git-tracked file(s))" + (f"; still missing: {', '.join(missing)}" if missing else ""))
+    entry = (yaml.safe_load(lock.read_text(encoding="utf-8")) or {}).get("stages", {}).get(stage) if lock.exists() else None
+    return [out["path"] for out in (entry or {}).get("outs", [])]
+
+
+def keep_outputs(stage: str) -> None:
+    """Copy what ``stage``'s outputs are in the work tree now (DVC deletes them before it runs the
+    stage) to .dvc/tmp/repro/before/<stage>/, for :func:`restore`."""
+    kept = LOGS / "before" / stage
+    shutil.rmtree(kept, ignore_errors=True)
+    for path in map(Path, stage_outputs(stage)):
+        if path.is_dir():
+            shutil.copytree(path, kept / path, symlinks=True)
+        elif path.exists():
+            (kept / path).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(path, kept / path)
+
+
+def restore(stage: str) -> str:
+    """Put back the outputs that ``stage`` had in the work tree before it ran and failed (as
+    :func:`keep_outputs` copied them: this run's, not the committed ones); an output that was not
+    there before is removed. Returns what was done, in words."""
+    kept = LOGS / "before" / stage
+    paths = stage_outputs(stage)
+    if not paths or not kept.is_dir():
+        return f"{stage} has no earlier outputs to put back (its first run)"
+    back, removed = 0, 0
+    for path in map(Path, paths):
+        if path.is_dir():
+            shutil.rmtree(path)
+        elif path.exists():
+            path.unlink()
+        if (kept / path).is_dir():
+            shutil.copytree(kept / path, path, symlinks=True)
+        elif (kept / path).exists():
+            path.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(kept / path, path)
+        else:
+            removed += 1
+            continue
+        back += 1
+    shutil.rmtree(kept, ignore_errors=True)
+    return (f"put back the outputs {stage} had before it ran ({back} path(s)"
+            + (f"; {removed} it had not made before removed" if removed else "") + ")")
 
 
 def dvc(*args: str) -> str:
@@ -115,7 +147,7 @@ def cores_of(stage: str, params: dict | None = None) -> int:
     if params is None:
         import yaml
 
-        params = yaml.safe_load(Path("params.yaml").read_text())
+        params = yaml.safe_load(Path("params.yaml").read_text(encoding="utf-8"))
     for key in WORKERS_KEY[stage]:
         params = params[key]
     return int(params)
@@ -139,7 +171,7 @@ def schedule(waiting: list[str], needs: dict[str, set[str]], done: set[str], job
     failed: list[str] = []
     import yaml
 
-    params = yaml.safe_load(Path("params.yaml").read_text())
+    params = yaml.safe_load(Path("params.yaml").read_text(encoding="utf-8"))
     cores = {n: cores_of(n, params) for n in waiting}
 
     def stamp() -> str:
@@ -151,7 +183,8 @@ def schedule(waiting: list[str], needs: dict[str, set[str]], done: set[str], job
             stage = next_stage([n for n in waiting if needs[n] <= done], busy, jobs, cores)
             if stage is not None and not failed:
                 waiting.remove(stage)
-                with open(LOGS / f"{stage}.log", "w") as log:
+                keep_outputs(stage)
+                with open(LOGS / f"{stage}.log", "w", encoding="utf-8") as log:
                     proc = subprocess.Popen(["dvc", "--wait-for-lock", "repro", "--single-item", stage],
                                             stdout=log, stderr=subprocess.STDOUT)
                 running[stage] = (proc, time.monotonic(), cores[stage])
@@ -165,7 +198,8 @@ def schedule(waiting: list[str], needs: dict[str, set[str]], done: set[str], job
                 took = time.monotonic() - start
                 if proc.returncode == 0:
                     done.add(stage)
-                    if "didn't change, skipping" in (LOGS / f"{stage}.log").read_text():
+                    shutil.rmtree(LOGS / "before" / stage, ignore_errors=True)  # the copy kept for a failure
+                    if "didn't change, skipping" in (LOGS / f"{stage}.log").read_text(encoding="utf-8"):
                         print(f"{stamp()} up to date {stage}", flush=True)
                         continue
                     seconds[stage] = round(took, 1)
@@ -173,7 +207,7 @@ def schedule(waiting: list[str], needs: dict[str, set[str]], done: set[str], job
                 else:
                     failed.append(stage)
                     print(f"{stamp()} FAILED {stage} (exit {proc.returncode}); the end of its log:", flush=True)
-                    print((LOGS / f"{stage}.log").read_text()[-6000:], flush=True)
+                    print((LOGS / f"{stage}.log").read_text(encoding="utf-8")[-6000:], flush=True)
                     print(f"{stamp()} {restore(stage)}", flush=True)
     except KeyboardInterrupt:
         for proc, _, _ in running.values():
@@ -208,7 +242,7 @@ def main() -> int:
     todo = changed_stages(nodes, needs)
     LOGS.mkdir(parents=True, exist_ok=True)
     kept = LOGS / "seconds.json"
-    seconds = {**ESTIMATE_S, **(json.loads(kept.read_text()) if kept.exists() else {})}
+    seconds = {**ESTIMATE_S, **(json.loads(kept.read_text(encoding="utf-8")) if kept.exists() else {})}
     after: dict[str, float] = {}  # the longest chain of work from a stage's start to the end
 
     def chain(n: str) -> float:
@@ -221,7 +255,7 @@ def main() -> int:
     t0 = time.monotonic()
     print(f"dvc repro of {len(todo)} of {len(nodes)} stages on {jobs} cores (logs: {LOGS}/<stage>.log)", flush=True)
     failed = schedule(waiting, needs, set(nodes) - todo, jobs, seconds, t0)
-    kept.write_text(json.dumps(seconds, indent=1, sort_keys=True) + "\n")
+    kept.write_text(json.dumps(seconds, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     if failed:
         print(f"dvc repro failed at {', '.join(failed)}; not started: {', '.join(waiting) or 'none'}", file=sys.stderr)
         return 1
@@ -242,7 +276,7 @@ def record_test_time() -> int:
     if not tests.exists() or not times.exists():
         print(f"repro.py: needs {tests} (a whole passing `make test`) and {times} (`--record`)", file=sys.stderr)
         return 2
-    write_json(times, {**read_json(times), **json.loads(tests.read_text())})
+    write_json(times, {**read_json(times), **json.loads(tests.read_text(encoding="utf-8"))})
     write_block("README.md", "run-times", run_times_text(Path("metrics")))
     print(f"the test run's time recorded in {times} and README.md; `dvc repro` renders the report again", flush=True)
     return 0
@@ -264,7 +298,7 @@ def record_times(todo: set[str], nodes: list[str], seconds: dict[str, float], wa
               "stage_cores": {n: c for n in sorted(WORKERS_KEY) if n in nodes and (c := cores_of(n)) > 1}}
     tests = LOGS.parent / "test_seconds.json"  # pytest's last whole run (tests/conftest.py)
     if tests.exists():
-        record.update({k: v for k, v in json.loads(tests.read_text()).items() if k in ("test_s", "tests")})
+        record.update({k: v for k, v in json.loads(tests.read_text(encoding="utf-8")).items() if k in ("test_s", "tests")})
     write_json("metrics/pipeline_times.json", record)
     write_block("README.md", "run-times", run_times_text(Path("metrics")))
     print("stage times recorded in metrics/pipeline_times.json and README.md", flush=True)

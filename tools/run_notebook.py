@@ -13,11 +13,14 @@ keeping every output, so the executed notebook is byte-identical whenever its re
   never runs another copy's code.
 * The stage dies with DVC: when the DVC process above it (or the process that started this
   one) goes away, or on SIGTERM, the kernel is stopped and this exits 143.
+* The same numbers on any x86-64 machine: the kernel starts with the numerics pinned
+  (``dpmpbkit.numerics``: numba's target, numpy's and torch's CPU dispatch).
 * Start-up is most of a small stage's time: papermill and nbstripout run in this process
   (one Python, one import of nbformat, not three), and jsonschema's optional "iri" format
   check is not imported (below).
 * Nothing left behind: papermill's kernel connection files and every temporary file of the
-  stage go into a private temporary folder, removed at the end.
+  stage go into a private temporary folder, removed at the end; one left by a runner that was
+  killed outright (``kill -9``) is removed by the next runner.
 * Kernels launched at the same moment (two stages in parallel) can race for the same TCP
   ports, and then one never answers ("Kernel didn't respond in 60 seconds", before any cell
   ran): that start, and only that, is tried again, at most 3 times.
@@ -50,7 +53,7 @@ STRIP_KEYS = ("metadata.papermill.start_time metadata.papermill.end_time metadat
 def _proc_stat(pid: int) -> tuple[int, str] | None:
     """(parent pid, start time) of ``pid`` from /proc, or None when it is gone (or no /proc)."""
     try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        fields = Path(f"/proc/{pid}/stat").read_text(encoding="utf-8").rsplit(")", 1)[1].split()
     except OSError:
         return None
     return int(fields[1]), fields[19]
@@ -110,6 +113,19 @@ def stop_kernels() -> None:
 
 
 PRIVATE_TMP: list[str] = []  # the stage's private temporary folder, removed however the stage ends
+TMP_PREFIX = "dpmpbkit-stage-"  # + the runner's pid + "-": a folder whose runner is gone is stale
+
+
+def remove_stale_folders(tmp_root: str | None = None) -> list[str]:
+    """The private folders of runners that are gone (killed with -9: no chance to clean up), removed;
+    returns their paths. A folder whose runner is alive, or whose name carries no pid, is left alone."""
+    removed = []
+    for folder in Path(tmp_root or tempfile.gettempdir()).glob(TMP_PREFIX + "*"):
+        pid = folder.name[len(TMP_PREFIX):].split("-", 1)[0]
+        if folder.is_dir() and pid.isdigit() and not Path(f"/proc/{pid}").exists():
+            shutil.rmtree(folder, ignore_errors=True)
+            removed.append(str(folder))
+    return removed
 
 
 def _end(status: int, message: str | None = None) -> None:
@@ -132,6 +148,17 @@ def watch(ancestors) -> None:
         if not all(_alive(pid, started) for pid, started in ancestors):
             _end(143, "run_notebook.py: the DVC process that ran this stage is gone; stopped papermill and its kernel")
         time.sleep(0.5)
+
+
+def _pinned_env(source: Path) -> dict[str, str]:
+    """The working copy's pinned numerics (dpmpbkit/numerics.py, loaded alone: no package import here),
+    for the kernel: set before it starts, so they hold whatever it imports first. A value set already wins."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("_dpmpbkit_numerics", source / "dpmpbkit" / "numerics.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return {k: v for k, v in module.pinned_env().items() if k not in os.environ}
 
 
 def run_papermill(args: list[str]) -> tuple[int, str]:
@@ -174,11 +201,12 @@ def main(argv: list[str], execute=run_papermill) -> int:
         print(f"run_notebook.py: {source}/dpmpbkit does not exist: run the stage from the project's root",
               file=sys.stderr)
         return 2
-    private_tmp = tempfile.mkdtemp(prefix="dpmpbkit-stage-")
+    remove_stale_folders()
+    private_tmp = tempfile.mkdtemp(prefix=f"{TMP_PREFIX}{os.getpid()}-")
     PRIVATE_TMP[:] = [private_tmp]
     signal.signal(signal.SIGTERM, _terminated)
     threading.Thread(target=watch, args=(watched_ancestors(),), daemon=True).start()
-    env = dict(os.environ, DPMPBKIT_SOURCE=str(source), TMPDIR=private_tmp,
+    env = dict(os.environ, **_pinned_env(source), DPMPBKIT_SOURCE=str(source), TMPDIR=private_tmp,
                PYTHONPATH=os.pathsep.join([str(source), *filter(None, [os.environ.get("PYTHONPATH")])]))
     try:
         where = subprocess.run(["python", "-c", "import dpmpbkit; print(dpmpbkit.__file__)"], env=env,

@@ -43,12 +43,12 @@ def compare(rev: str) -> dict:
         old = _show(rev, str(path))
         if old is not None:
             entry(path.stem.replace("train_", "", 1), "holdout_mse_last_epoch", _last_holdout(old),
-                  _last_holdout(path.read_text()))
+                  _last_holdout(path.read_text(encoding="utf-8")))
     for name, prefix in (("metrics/train.json", ""), ("metrics/myoleg_train.json", "myoleg_")):
         old = _show(rev, name)
         if old is None or not Path(name).exists():
             continue
-        old, new = json.loads(old), json.loads(Path(name).read_text())
+        old, new = json.loads(old), json.loads(Path(name).read_text(encoding="utf-8"))
         for run, values in new.items():
             for key in ("mse_1step", "mse_6step"):
                 if key in values and key in old.get(run, {}):
@@ -69,7 +69,7 @@ def main() -> int:
         print(f"error: --rev {args.rev}: not a commit of this repository", file=sys.stderr)
         return 2
     result = compare(args.rev)
-    Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
+    Path(args.out).write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
     for run, r in result["runs"].items():
         print(f"{run:<22} " + ", ".join(f"{k} {v['autograd']:.4f} -> {v['compiled']:.4f} ({v['relative_change']:+.2%})"
                                        for k, v in r.items()))

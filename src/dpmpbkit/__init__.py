@@ -3,6 +3,10 @@ model with parametric bias (DPMPB). ``python -m dpmpbkit --help``; README for th
 
 import os
 
+from .numerics import pin as _pin_numerics
+
+_pin_numerics()  # the same numbers on any x86-64 machine with AVX2 and FMA (dpmpbkit.numerics)
+
 # A pipeline stage (tools/run_notebook.py) names the working copy whose code it must run: a
 # copy of the project sharing one venv would otherwise import the folder the editable
 # install points to.

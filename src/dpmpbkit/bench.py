@@ -16,6 +16,7 @@ ensemble's control step and one online update of its members.
 (:mod:`dpmpbkit.bench_kernels`).
 ``train``: one training step in parts (forward, backward, AdamW; :mod:`dpmpbkit.bench_train`)
 and the wall time of training one DPMPB at the default params.
+``pin`` (:mod:`dpmpbkit.bench_pin`, run by the CLI): what pinning the numerics costs.
 Everything runs on one thread, but ``sweep``: one small sweep (:mod:`dpmpbkit.sweep`) with the
 local executor and with a local Ray on the same cores (Ray's overhead), into ``metrics/bench.json``.
 """
@@ -302,7 +303,7 @@ def main(parts: list[str] | None = None) -> int:
 
             old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
             write_json("metrics/bench.json", {**{k: r[k] for k in BENCH_JSON_KEYS}, "cpu": cpu_model(),
-                                              **{k: old[k] for k in ("rates", "train_step", "sweep") if k in old}})
+                                              **{k: old[k] for k in ("rates", "train_step", "sweep", "pin") if k in old}})
         elif part == "ensemble":
             r = bench_ensemble(params)
             print(f"E9's ours design, one thread: {r['members']} models, {r['control_epochs']} control rounds per step, "
@@ -330,7 +331,7 @@ def main(parts: list[str] | None = None) -> int:
 
             print_sweep(params)
         else:
-            print(f"unknown benchmark part {part!r}; known: sim, control, ensemble, kernels, train, sweep",
+            print(f"unknown benchmark part {part!r}; known: sim, control, ensemble, kernels, train, sweep, pin",
                   file=sys.stderr)
             return 2
     return 0

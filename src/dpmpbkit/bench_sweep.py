@@ -114,7 +114,7 @@ def bench_long_sweep(settings: list[str], seeds: list[int], stages: list[str] | 
 
     from .sweep import parse_settings, set_param, tasks_of
 
-    tasks, base = tasks_of(parse_settings(settings), seeds), yaml.safe_load(Path("params.yaml").read_text())
+    tasks, base = tasks_of(parse_settings(settings), seeds), yaml.safe_load(Path("params.yaml").read_text(encoding="utf-8"))
     for key, value in tasks[0].values:  # a key params.yaml lacks: an error now, not after Ray's start
         set_param(base, key, value)
     runs = {}

@@ -11,9 +11,9 @@ import json
 import os
 import signal
 import sys
-from pathlib import Path
 
 from .cli_controllers import compile_notice, controller_factory, design_factory  # noqa: F401 (the CLI's API)
+from .cli_checks import existing as _existing, writable as _writable
 from .cli_parser import build_parser
 from .config import ConfigError, load_params
 
@@ -53,25 +53,6 @@ def _params(args):
         raise
 
 
-def _existing(path: str | None, what: str) -> None:
-    if path is not None and not Path(path).exists():
-        raise FileNotFoundError(f"{what} {path} does not exist")
-
-
-def _writable(path: str | None, flag: str, overwrite: bool = True) -> None:
-    """The folder of an output file exists and can be written, and the path is no folder (nor,
-    unless ``overwrite``, an existing file), checked before any work."""
-    if path is None:
-        return
-    if Path(path).is_dir():
-        raise ValueError(f"{flag} {path}: is a folder (name the file to write)")
-    if not overwrite and Path(path).exists():
-        raise ValueError(f"{flag} {path}: exists (pass --force to overwrite it)")
-    folder = Path(path).parent
-    if not folder.is_dir() or not os.access(folder, os.W_OK):
-        raise ValueError(f"{flag} {path}: cannot write there (the folder {folder} must exist and be writable)")
-
-
 def _cmd_check_params(args) -> int:
     load_params(args.params)
     print(f"{args.params}: valid")
@@ -83,7 +64,7 @@ def _cmd_collect(args) -> int:
     from .study import study_of
 
     p = load_params(args.params)
-    _writable(args.out, "--out")
+    _writable(args.out, "--out", suffix=".npz")
     study = study_of(args.robot, p)
     result = e1_collect.run(args.method, args.experiment, p.seed, study.plant, study.collect, p.shoe_experiment,
                             study.drawn_states, progress=not args.quiet)
@@ -98,12 +79,18 @@ def _cmd_train(args) -> int:
 
     p = load_params(args.params)
     _existing(args.data, "data file")
-    _writable(args.out, "--out")
-    _writable(args.curve, "--curve")
+    _writable(args.out, "--out", suffix=".pt")
+    _writable(args.curve, "--curve", suffix=".csv")
     study = study_of(args.robot, p)
     if args.run not in study.train_runs:
         where = "train_runs" if args.robot == "humanoid" else "myoleg_study.train_runs"
         raise ValueError(f"unknown training run {args.run!r}; params.yaml's {where} has {sorted(study.train_runs)}")
+    from .data import Dataset
+
+    collected_on = Dataset.load(args.data).robot
+    if collected_on != study.plant.name:
+        raise ValueError(f"--data {args.data}: collected on {collected_on}, not on {ROBOT_WORDS[args.robot]} "
+                         f"(--robot {args.robot}); train on this robot's data or pass its --robot")
     curve = args.curve or str(args.out) + ".curve.csv"
     result = e2_train.run(args.run, p.train_runs, p.seed, p.model, study.train, args.data, progress=not args.quiet)
     e2_train.save(result, args.out, curve)
@@ -153,7 +140,8 @@ def _push_setup(args):
     if args.controller == "dpmpb":
         for path in args.model or []:
             _existing(path, "model file")
-    _writable(args.out, "--out")
+    suffix = None if args.command == "render" else ".npz"  # render's clip suffix: check_video_path
+    _writable(args.out, "--out", overwrite=args.overwrite, suffix=suffix, overwrite_flag="--overwrite")
     if args.design is not None:
         given = [flag for flag, on in (("--controller", args.controller != "none"), ("--model", args.model),
                                        ("--pb-state", args.pb_state), ("--pb-online", args.pb_online),
@@ -161,8 +149,9 @@ def _push_setup(args):
                                        ("--kd", args.kd is not None)) if on]
         if given:
             raise ValueError(f"--design {args.design} is a whole controller: leave out {', '.join(given)}")
-        factory, info = design_factory(p, args.design, body, args.model_dir, args.control_setup, seed=p.seed,
-                                       study=study)
+        model_dir = study.model_dir if args.model_dir is None else args.model_dir  # this robot's, unless given
+        control_setup = study.control_setup_path if args.control_setup is None else args.control_setup
+        factory, info = design_factory(p, args.design, body, model_dir, control_setup, seed=p.seed, study=study)
         return p, study, body, factory, info
     factory, info = controller_factory(p, args.controller, body, args.kp, args.kd, args.model, args.pb_state,
                                        args.pb_online, p.control, seed=p.seed, pb_prior=args.pb_prior, study=study)
@@ -287,9 +276,17 @@ def _cmd_bench(args) -> int:
         from .bench_sweep import print_long_sweep
 
         return print_long_sweep(args.settings, args.seeds, args.stages)
+    if "pin" in args.parts:  # the pinned numerics against the host's own (bench_pin), in fresh processes
+        from .bench_pin import print_pin
+        from .io import read_json, write_json
+
+        r = print_pin()
+        old = read_json("metrics/bench.json") if os.path.exists("metrics/bench.json") else {}
+        write_json("metrics/bench.json", {**old, "pin": r})
     from .bench import main as bench_main
 
-    return bench_main(args.parts)
+    rest = [part for part in args.parts if part != "pin"]
+    return bench_main(rest) if rest else 0
 
 
 def _cmd_compile(args) -> int:

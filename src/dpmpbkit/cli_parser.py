@@ -131,9 +131,10 @@ def build_parser() -> argparse.ArgumentParser:
         designs = ", ".join(["none", "pd_tuned", *(p0.generalisation.designs if p0 else [])])
         p.add_argument("--design", metavar="NAME", help=f"one of the study's controllers, as E9 runs it ({designs}; "
                        "dpmpbkit.controllers): replaces --controller, --model, --pb-*, --kp/--kd")
-        p.add_argument("--model-dir", default="data/models", help="--design: the folder of the model files")
-        p.add_argument("--control-setup", default="metrics/control_setup.json",
-                       help="--design: E5's tuned PD gains (the push stage writes them)")
+        p.add_argument("--model-dir", help="--design: the folder of the model files (default: the robot's, "
+                       "data/models or data/myoleg/models)")
+        p.add_argument("--control-setup", help="--design: E5's tuned PD gains, as the robot's push stage writes them "
+                       "(default: metrics/control_setup.json or metrics/myoleg_control_setup.json)")
         p.add_argument("--controller", choices=["none", "pd", "dpmpb"], default="none",
                        help="none: theta_ref held at 0; pd: PD on z_x; dpmpb: the learned balance controller")
         p.add_argument("--kp", type=finite, help="pd: K_P [rad/m] (required with pd; E5 tuned: metrics/control_setup.json)")
@@ -162,6 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help=of("control steps after the push starts", ("push.steps", val(lambda q: q.push.steps))))
         p.add_argument("--seed", type=int, help=of("seed of the trials", ("seed", val(lambda q: q.seed))))
         p.add_argument("--out", required=not trials, help=out_help)
+        p.add_argument("--overwrite", action="store_true",
+                       help="replace --out if it exists (--force is the push force here)")
         p.add_argument("--quiet", action="store_true", help="no progress bar")
 
     p = command("push", "a push test at any body state with any controller; prints the metrics (E_z, E_f, falls) as "
@@ -243,27 +246,29 @@ def build_parser() -> argparse.ArgumentParser:
                    help="run every stage of a new working copy (by default a stage run before with the same "
                    "code, deps and params, by the project or another task, is restored from DVC's run-cache)")
 
-    from .verify import CROSS_MACHINE_RTOL, SPREAD_RTOL
+    from .verify import SPREAD_RTOL
 
     p = command("verify", "compare this work tree's metrics and figures with the committed ones",
                 "make repro && python -m dpmpbkit verify\n"
-                "  python -m dpmpbkit verify --rtol 0   # every value equal (the machine that committed them)",
+                "  python -m dpmpbkit verify --rtol 0.05   # also fail on any value moved by more than 5 %",
                 description="Reproduction check after make repro: every value of metrics/*.json and "
-                "metrics/curves/*.csv against git's committed version (equal on the machine that committed "
-                "them), the figures' bytes, and the claim verdicts. Fails (status 1) on a relative change "
-                f"beyond --rtol (spreads over trials: beyond {SPREAD_RTOL:g}), a changed verdict or a missing file.")
+                "metrics/curves/*.csv against git's committed version, the figures' bytes, and the claim "
+                "verdicts. The last line says what to conclude: 'reproduced: byte-identical' (any x86-64 machine "
+                "with AVX2 and FMA), 'reproduced: N values moved, no verdict changed' (another architecture), or "
+                "'FAILED: ...' (status 1: a changed verdict, a missing or broken file, a value NaN on one side only; "
+                f"with --rtol, a value moved beyond it, spreads over trials beyond {SPREAD_RTOL:g}).")
     p.add_argument("--rev", default="HEAD", help="the git revision holding the committed results")
-    p.add_argument("--rtol", type=finite, default=CROSS_MACHINE_RTOL,
-                   help="relative change allowed per value (measured between two CPUs: up to 2.1 %%)")
+    p.add_argument("--rtol", type=finite, default=None,
+                   help="also fail on a value moved by more than this, relative (default: values may move)")
     params_option(p)
 
     p = command("bench", "benchmarks that print figures: sim (physics), control (the balance controller against "
                 "the paper-style loop), ensemble (E9's ours: its models' ensemble), kernels, train, sweep (the "
-                "local executor against a local Ray)",
+                "local executor against a local Ray), pin (the pinned numerics against the host's own)",
                 "python -m dpmpbkit bench control\n"
                 "  python -m dpmpbkit bench control --rate 100   # E10: at 100 Hz, both horizons\n"
                 "  python -m dpmpbkit bench sweep -S control_rate.trials=3,5 --seeds 0 1 --stages control_rate")
-    p.add_argument("parts", nargs="*", default=["sim"], choices=["sim", "control", "ensemble", "kernels", "train", "sweep"],
+    p.add_argument("parts", nargs="*", default=["sim"], choices=["sim", "control", "ensemble", "kernels", "train", "sweep", "pin"],
                    help="what to measure")
     p.add_argument("--rate", type=finite, nargs="+", metavar="HZ",
                    help="with control: E10's control rates to measure (control_rate.periods_s, e.g. 5 15 50 100)")

@@ -28,6 +28,7 @@ Typical use::
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -52,21 +53,44 @@ def names(params: Params) -> list[str]:
     return [*BASELINES, *params.generalisation.designs]
 
 
-def tuned_pd_gains(control_setup_path: str | Path) -> tuple[float, float]:
-    """E5's tuned PD, (K_P, K_D), as E5 wrote it (``PDController``'s sign convention)."""
+def tuned_pd_gains(control_setup_path: str | Path, robot: str) -> tuple[float, float]:
+    """E5's tuned PD on ``robot`` (a plant kind's name), (K_P, K_D), as E5 wrote it (``PDController``'s
+    sign convention); a file of another robot, or gains that are not finite numbers, are refused."""
+    import math
+
     path = Path(control_setup_path)
     if not path.exists():
         raise FileNotFoundError(f"{path} does not exist; run the push stage first (dvc repro push)")
-    tuned = read_json(path)["pd_tuned"]
-    return float(tuned["kp"]), float(tuned["kd"])
+    setup = read_json(path)
+    written_for = setup.get("robot") if isinstance(setup, dict) else None
+    if written_for != robot:
+        raise ValueError(f"{path}: a control setup of robot {written_for!r}, not of {robot!r} (pass this robot's "
+                         "--control-setup, or rerun its push stage)")
+    try:
+        kp, kd = float(setup["pd_tuned"]["kp"]), float(setup["pd_tuned"]["kd"])
+    except (KeyError, TypeError, ValueError):
+        raise ValueError(f"{path}: no tuned PD gains (pd_tuned.kp and pd_tuned.kd)") from None
+    if not (math.isfinite(kp) and math.isfinite(kd)):
+        raise ValueError(f"{path}: tuned PD gains K_P {kp}, K_D {kd} must be finite numbers")
+    return kp, kd
+
+
+@dataclass(frozen=True)
+class PulseReference:
+    """The validity gate's reference response (m, one value per predicted step) and the trained
+    states left out of it because the robot fell while standing there (their names)."""
+
+    response: np.ndarray
+    left_out: tuple[str, ...]
 
 
 def pulse_reference(trained: TrainedModel, plant: PlantKind, control: ControlParams, standing_steps: int,
-                    pulse_rad: float, seed: int) -> np.ndarray:
+                    pulse_rad: float, seed: int) -> PulseReference:
     """The model's predicted z_x response (m) to a one-step pulse of ``pulse_rad``, averaged over
     its trained body states with their trained p, each from ``standing_steps`` steps standing
-    there (as before a push): the reference of the validity gate's pulse criterion."""
-    responses = []
+    there (as before a push): the reference of the validity gate's pulse criterion. A trained
+    state where the robot falls while standing is left out (and named); none standing is an error."""
+    responses, left_out = [], []
     for k, body in enumerate(trained.body_states):
         humanoid = plant(body, stream_seed(seed, "generalisation_pulse", k))
         controller = GradientBalanceController(trained.model, trained.pb[k], control, STATE_LAYOUT)
@@ -74,8 +98,19 @@ def pulse_reference(trained: TrainedModel, plant: PlantKind, control: ControlPar
         for _ in range(standing_steps):
             controller.record(s, 0.0)
             s = humanoid.step(0.0)
+            if humanoid.fallen:
+                break
+        if humanoid.fallen:
+            left_out.append(body.name)
+            continue
         responses.append(controller.pulse_response(s, pulse_rad))
-    return np.mean(responses, axis=0)
+    if not responses:
+        raise ValueError(f"model {trained.run}: the robot falls standing at every trained state, so the validity "
+                         "gate has no pulse reference")
+    if left_out:
+        warnings.warn(f"model {trained.run}: the gate's pulse reference leaves out {len(left_out)} trained state(s) "
+                      f"where the robot falls standing: {', '.join(left_out)}", stacklevel=2)
+    return PulseReference(np.mean(responses, axis=0), tuple(left_out))
 
 
 @dataclass
@@ -164,6 +199,9 @@ def load(name: str, params: Params, model_dir: str | Path = "data/models",
     drives (default: our humanoid of ``params``)."""
     g = params.generalisation
     plant = humanoid_kind(params.robot, params.shoes) if plant is None else plant
+    if isinstance(params, Params) and plant.name != humanoid_kind(params.robot, params.shoes).name:
+        raise ValueError(f"controllers.load: the plant {plant.name!r} needs its own sections of params.yaml (its "
+                         "collect, push, generalisation: dpmpbkit.study.study_of), not the humanoid's params")
     known = names(params)
     if name not in known:
         raise ValueError(f"unknown design {name!r}; choose one of {', '.join(known)}")
@@ -172,7 +210,7 @@ def load(name: str, params: Params, model_dir: str | Path = "data/models",
         return Design(name, control=params.control, online=params.online, prior_weight=0.0, **base)
     if name == "pd_tuned":
         return Design(name, control=params.control, online=params.online, prior_weight=0.0,
-                      pd_gains=tuned_pd_gains(control_setup_path), **base)
+                      pd_gains=tuned_pd_gains(control_setup_path, plant.name), **base)
     d = g.designs[name]
     models = {} if models is None else models
     for run in d.runs:
@@ -187,10 +225,11 @@ def load(name: str, params: Params, model_dir: str | Path = "data/models",
     if d.gate:
         references = {} if references is None else references
         if d.runs not in references:  # an ensemble's: its members' mean response (with E5's control settings)
-            references[d.runs] = np.mean([pulse_reference(t, plant, params.control,
-                                                          params.push.standing_steps, g.gate_pulse_rad, params.seed)
-                                          for t in trained], axis=0)
-        pulse = PulseCheck(references[d.runs], g.gate_pulse_rad, g.gate_pulse_min_correlation)
+            member_refs = [pulse_reference(t, plant, params.control, params.push.standing_steps, g.gate_pulse_rad,
+                                           params.seed) for t in trained]
+            references[d.runs] = PulseReference(np.mean([r.response for r in member_refs], axis=0),
+                                                tuple(sorted({name for r in member_refs for name in r.left_out})))
+        pulse = PulseCheck(references[d.runs].response, g.gate_pulse_rad, g.gate_pulse_min_correlation)
     fallback = load(d.fallback, params, model_dir, control_setup_path, plant=plant) if d.fallback in BASELINES else None
     return Design(name, control=control, online=online, prior_weight=weight, trained=trained, pulse=pulse,
                   fallback=fallback, **base)

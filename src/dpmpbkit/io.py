@@ -18,6 +18,11 @@ class FileFormatError(ValueError):
     the message names the file and why."""
 
 
+class WriteFailed(RuntimeError):
+    """An output file could not be written (a full disk, a file-size limit, ...); the message names
+    the file, and nothing of it was left behind."""
+
+
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 
@@ -28,8 +33,12 @@ def _write_atomically(path: str | Path, write, binary: bool = False) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=path.suffix + ".tmp")
     try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
-            write(fh)
+        try:
+            with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": "", "encoding": "utf-8"})) as fh:
+                write(fh)
+        except (OSError, RuntimeError) as exc:  # torch reports a full disk as a RuntimeError of its zip writer
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc).strip().splitlines()[0]
+            raise WriteFailed(f"cannot write {path}: {reason} (nothing was written; is the disk full?)") from None
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it private; give it the mode a plain open() would
         os.replace(tmp, path)
     finally:
@@ -62,7 +71,7 @@ def read_block(text: str, name: str) -> str | None:
 
 def write_block(path: str | Path, name: str, content: str) -> bool:
     """Replace the content of block ``name`` in the file ``path`` (atomically); False if it has none."""
-    text = Path(path).read_text()
+    text = Path(path).read_text(encoding="utf-8")
     begin, end = block_markers(name)
     if read_block(text, name) is None:
         return False
@@ -98,7 +107,10 @@ def read_json(path: str | Path):
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{path} does not exist; run the stage that makes it first (dvc repro)")
-    return json.loads(path.read_text())
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise FileFormatError(f"{path}: not a JSON file ({exc}); remake it with the stage that writes it") from None
 
 
 def write_npz(path: str | Path, arrays: dict) -> None:
@@ -150,7 +162,11 @@ def write_torch(path: str | Path, obj) -> None:
     folder = tempfile.mkdtemp(dir=path.parent, prefix=".tmp-")
     try:
         tmp = os.path.join(folder, path.name + ".tmp")
-        torch.save(obj, tmp)
+        try:
+            torch.save(obj, tmp)
+        except (OSError, RuntimeError) as exc:  # a full disk: torch's zip writer raises a RuntimeError
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else "the write failed"
+            raise WriteFailed(f"cannot write {path}: {reason} (nothing was written; is the disk full?)") from None
         os.replace(tmp, path)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
@@ -164,6 +180,16 @@ def read_torch(path: str | Path, what: str, stage: str):
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{what} {path} does not exist; run the {stage} stage first (dvc repro {stage})")
+    import zipfile
+
+    try:  # torch.load does not check the archive's CRCs: a flipped byte would load and run
+        with zipfile.ZipFile(path) as archive:
+            damaged = archive.testzip()
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise FileFormatError(f"{path}: not a dpmpbkit {what} ({_first_line(exc)})") from None
+    if damaged is not None:
+        raise FileFormatError(f"{path}: a damaged {what} (the CRC of {damaged} inside it does not match); "
+                              f"remake it (dvc repro {stage})")
     try:
         return torch.load(path, weights_only=True)
     except Exception as exc:  # torch raises many kinds (unpickling, zip reader, weights_only refusals)

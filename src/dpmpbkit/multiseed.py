@@ -36,7 +36,7 @@ def stage_metric_files(stages: list[str], dvc_yaml: str | Path = "dvc.yaml") -> 
     """The claims' metric files (names of ``METRIC_FILES``) that ``stages`` of dvc.yaml write."""
     import yaml
 
-    defined = yaml.safe_load(Path(dvc_yaml).read_text())["stages"]
+    defined = yaml.safe_load(Path(dvc_yaml).read_text(encoding="utf-8"))["stages"]
     files = []
     for stage in stages:
         if stage not in defined:

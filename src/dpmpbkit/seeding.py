@@ -33,6 +33,8 @@ STREAMS = {
     "rate_online": 1400,  # E10: the online adaptations at each rate (rate index, repeat)
     "generalisation_pulse": 910,  # E9: standing at each trained state for the gate's reference pulse response
     "step_response": 1500,  # E11: the CoP response to a step of theta_ref (MyoLeg)
+    "drawn_standing": 710,  # ours: (state index, attempt) standing check of each drawn training state
+    "drawn_redraw": 720,  # ours: (state index, attempt) redraw of a drawn state that cannot stand
 }
 
 

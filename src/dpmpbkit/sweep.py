@@ -25,7 +25,6 @@ a lost worker) is named with the end of its log; every other task's files are ke
 from __future__ import annotations
 
 import hashlib
-import itertools
 import json
 import os
 import re
@@ -33,9 +32,9 @@ import shlex
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -43,6 +42,7 @@ import yaml
 from .io import write_json
 from .parallel import die_with_parent
 from .sweep_executors import EXECUTORS, LOG_TAIL, local_executor, ray_executor
+from .sweep_settings import Task, parse_settings, set_param, tasks_of  # noqa: F401 (the sweep's API)
 
 ABLATIONS = Path("metrics/ablations")
 WORK = Path(".dvc/tmp/sweeps")
@@ -51,88 +51,6 @@ PIPELINE = ("dvc.yaml", "params.yaml", "environment.txt")  # with every stage's 
 
 class SweepFailed(RuntimeError):
     """Some of a sweep's tasks failed (named, with their logs); the others' files are in place."""
-
-
-@dataclass(frozen=True)
-class Task:
-    """One variant × seed of a sweep."""
-
-    variant: str  # its name: "key=value" of each -S key, joined by ","
-    values: tuple[tuple[str, object], ...]  # (dotted params key, value)
-    seed: int
-
-    @property
-    def name(self) -> str:
-        return f"{self.variant}/seed-{self.seed}"
-
-
-def parse_settings(settings: list[str]) -> list[tuple[str, list]]:
-    """``-S key=v1,v2`` options as (dotted key, values), each value read as YAML (``3`` an int,
-    ``true`` a bool, ``[1, 2]`` a list)."""
-    out = []
-    for setting in settings:
-        key, sep, values = setting.partition("=")
-        if not sep or not key or not values:
-            raise ValueError(f"-S {setting}: expected key=value[,value...], e.g. -S control.n_epoch=2,4")
-        if key == "seed":
-            raise ValueError("-S seed=...: seeds are --seeds")
-        out.append((key, [yaml.safe_load(v) for v in _split_values(values)]))
-    keys = [k for k, _ in out]
-    if len(set(keys)) != len(keys):
-        raise ValueError(f"-S: a key given twice ({', '.join(sorted({k for k in keys if keys.count(k) > 1}))})")
-    return out
-
-
-def _split_values(text: str) -> list[str]:
-    """``1,2`` -> ["1", "2"]; a comma inside brackets stays (``[1, 2],[3, 4]``: two values)."""
-    parts, depth, current = [], 0, ""
-    for ch in text:
-        if ch in "[{":
-            depth += 1
-        elif ch in "]}":
-            depth -= 1
-        if ch == "," and depth == 0:
-            parts.append(current)
-            current = ""
-        else:
-            current += ch
-    return [*parts, current]
-
-
-def _shown(value) -> str:
-    """A value as a folder name's part: ``{"ours": 0.02}`` -> ``ours_0.02``, ``[1, 2]`` -> ``1,2`` (no ``:``,
-    which would split the copy's src on PYTHONPATH)."""
-    text = value if isinstance(value, str) else json.dumps(value, separators=(",", ":"))
-    return re.sub(r'["{}\[\] ]', "", text).replace("/", "_").replace(":", "_")
-
-
-def tasks_of(settings: list[tuple[str, list]], seeds: list[int]) -> list[Task]:
-    """Every variant (the product of the settings' values) × seed. A variant is named by the keys
-    given more than one value (all keys if none is): a key of one value is the same in every variant."""
-    keys = [k for k, _ in settings]
-    named = [k for k, values in settings if len(values) > 1] or keys
-    out, names = [], set()
-    for combo in itertools.product(*[values for _, values in settings]):
-        values = tuple(zip(keys, combo))
-        variant = ",".join(f"{k}={_shown(v)}" for k, v in values if k in named) or "base"
-        if variant in names:
-            raise ValueError(f"-S: two variants would share the folder name {variant!r}; give distinct values")
-        names.add(variant)
-        out.extend(Task(variant, values, seed) for seed in seeds)
-    return out
-
-
-def set_param(params: dict, dotted: str, value) -> None:
-    """params[a][b][c] = value for ``a.b.c``; a key params.yaml lacks is an error."""
-    *path, last = dotted.split(".")
-    node = params
-    for i, key in enumerate(path):
-        if not isinstance(node, dict) or key not in node:
-            raise ValueError(f"-S {dotted}: params.yaml has no {'.'.join(path[:i + 1])}")
-        node = node[key]
-    if not isinstance(node, dict) or last not in node:
-        raise ValueError(f"-S {dotted}: params.yaml has no {dotted}")
-    node[last] = value
 
 
 def project_files(root: Path) -> list[str]:
@@ -149,7 +67,7 @@ def keyed_files(root: Path, files: list[str]) -> list[str]:
     code, notebooks and tools), but nothing under metrics/ (results and measurements, the sweeps'
     own among them, which only the report reads) and not the CLI above the stages."""
     deps, outs = set(PIPELINE), {"metrics"}
-    for stage in yaml.safe_load((root / "dvc.yaml").read_text())["stages"].values():
+    for stage in yaml.safe_load((root / "dvc.yaml").read_text(encoding="utf-8"))["stages"].values():
         stage = stage.get("do", stage)
         deps |= {d for d in stage.get("deps", []) if isinstance(d, str) and "${" not in d}
         outs |= {next(iter(o)) if isinstance(o, dict) else o for kind in ("outs", "metrics", "plots")
@@ -187,18 +105,19 @@ def prepare_copy(root: Path, files: list[str], copy: Path, task: Task) -> None:
         dst = copy / cached.relative_to(root)
         dst.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(cached, dst)
-    params = yaml.safe_load((root / "params.yaml").read_text())
+    params = yaml.safe_load((root / "params.yaml").read_text(encoding="utf-8"))
     params["seed"] = task.seed
     for key, value in task.values:
         set_param(params, key, value)
-    (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    (copy / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False), encoding="utf-8")
     if not (copy / ".git").exists():
         subprocess.run(["git", "init", "-q"], cwd=copy, check=True)
     made.parent.mkdir(parents=True, exist_ok=True)
     made.touch()
     # the project's DVC cache, run-cache included: a stage run before with the same code, deps and params
     # (by the project, or by another task: the other variants' unchanged upstream stages) is restored, not run
-    (copy / ".dvc" / "config.local").write_text(f"[cache]\n    dir = {(root / '.dvc' / 'cache').resolve()}\n")
+    (copy / ".dvc" / "config.local").write_text(f"[cache]\n    dir = {(root / '.dvc' / 'cache').resolve()}\n",
+                                                encoding="utf-8")
 
 
 def _ancestors(copy: Path, stages: list[str] | None, env: dict) -> list[str]:
@@ -217,9 +136,9 @@ def _ancestors(copy: Path, stages: list[str] | None, env: dict) -> list[str]:
 
 def metric_files(copy: Path, stages: list[str]) -> dict[str, str]:
     """The metric files (json under metrics/) that ``stages`` write, by path under metrics/, as text."""
-    lock = yaml.safe_load((copy / "dvc.lock").read_text())["stages"]
+    lock = yaml.safe_load((copy / "dvc.lock").read_text(encoding="utf-8"))["stages"]
     paths = [Path(entry["path"]) for stage in stages for entry in lock.get(stage, {}).get("outs", [])]
-    return {str(path.relative_to("metrics")): (copy / path).read_text() for path in paths
+    return {str(path.relative_to("metrics")): (copy / path).read_text(encoding="utf-8") for path in paths
             if path.parts[:1] == ("metrics",) and path.suffix == ".json"}
 
 
@@ -227,6 +146,19 @@ def stage_counts(log: str) -> dict[str, int]:
     """How many stages a ``dvc repro`` log says it ran, and restored from DVC's run-cache."""
     return {"ran": len(re.findall(r"^Running stage '", log, re.M)),
             "restored": len(re.findall(r"^Stage '[^']+' is cached - skipping run", log, re.M))}
+
+
+_STOPPING = threading.Event()  # set when the sweep is interrupted: no task step starts after it
+_RUNNING: set[subprocess.Popen] = set()  # the task steps running now (local executor: this process's threads)
+_RUNNING_LOCK = threading.Lock()
+
+
+def stop_tasks() -> None:
+    """Stop every running task step of this process and start no new one (an interrupted sweep)."""
+    _STOPPING.set()
+    with _RUNNING_LOCK:
+        for proc in _RUNNING:
+            proc.terminate()  # dvc, and the stage runner under it, end with it
 
 
 def run_task(root: str, work: str, task: Task, stages: list[str] | None, files: list[str],
@@ -242,9 +174,20 @@ def run_task(root: str, work: str, task: Task, stages: list[str] | None, files: 
     log: list[str] = []
 
     def step(cmd: list[str]) -> bool:
-        out = subprocess.run(cmd, cwd=copy, env=env, capture_output=True, text=True, preexec_fn=die_with_parent)
-        log.append(f"$ {' '.join(cmd)}\n{out.stdout}{out.stderr}")
-        return out.returncode == 0
+        with _RUNNING_LOCK:
+            if _STOPPING.is_set():
+                log.append(f"$ {' '.join(cmd)}\nnot started: the sweep was interrupted")
+                return False
+            proc = subprocess.Popen(cmd, cwd=copy, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                    preexec_fn=die_with_parent)
+            _RUNNING.add(proc)
+        try:
+            stdout, stderr = proc.communicate()
+        finally:
+            with _RUNNING_LOCK:
+                _RUNNING.discard(proc)
+        log.append(f"$ {' '.join(cmd)}\n{stdout}{stderr}")
+        return proc.returncode == 0
 
     try:
         prepare_copy(root_path, files, copy, task)
@@ -265,7 +208,7 @@ def write_seed(folder: Path, metrics: dict[str, str]) -> None:
     shutil.rmtree(tmp, ignore_errors=True)
     for rel, text in metrics.items():
         (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
-        (tmp / rel).write_text(text)
+        (tmp / rel).write_text(text, encoding="utf-8")
     tmp.mkdir(parents=True, exist_ok=True)
     old = folder.with_name(folder.name + ".old")
     if folder.exists():
@@ -292,20 +235,27 @@ def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | 
     if not seeds or not all(0 <= s < 2 ** 32 for s in seeds):
         raise ValueError(f"--seeds {seeds}: at least one, each in [0, 2**32) (the rule of seed)")
     parsed = parse_settings(settings)
-    defined = yaml.safe_load((root / "dvc.yaml").read_text())["stages"]
+    defined = yaml.safe_load((root / "dvc.yaml").read_text(encoding="utf-8"))["stages"]
     unknown = [s for s in stages or [] if s.split("@")[0] not in defined]
     if unknown:
         raise ValueError(f"--stages {' '.join(unknown)}: no such stage in dvc.yaml")
-    base = yaml.safe_load((root / "params.yaml").read_text())
+    base = yaml.safe_load((root / "params.yaml").read_text(encoding="utf-8"))
     for key, values in parsed:
         for value in values:
             set_param(json.loads(json.dumps(base)), key, value)  # an unknown key stops here
+    from .analysis.report import Metrics, ReportError
+
+    for ref in report or []:  # each names a metrics file of the pipeline (its values are checked per task)
+        first = [p for p in ref.split("/") if p]
+        if not any((root / "metrics" / ("/".join(first[:i]) + ".json")).is_file() for i in range(1, len(first))):
+            raise ValueError(f"--report {ref}: names no metrics file of the pipeline (metrics/<file>.json, then its "
+                             "keys, e.g. generalisation/summary/ours_online/mean_ratio)")
     tasks = tasks_of(parsed, seeds)
     files = project_files(root)
     out_dir = Path(ablations_dir or root / ABLATIONS) / name
     work = Path(work_dir or root / WORK)
     manifest_path = out_dir / "manifest.json"
-    old = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    old = json.loads(manifest_path.read_text(encoding="utf-8")) if manifest_path.exists() else {}
     keyed = keyed_files(root, files)
     keys = {t.name: code_key(root, keyed, t, stages) for t in tasks}
     todo = [t for t in tasks if old.get("tasks", {}).get(t.name) != keys[t.name]
@@ -319,7 +269,15 @@ def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | 
 
     def on_done(task: Task, result: dict) -> None:
         if result["ok"]:
-            write_seed(out_dir / task.variant / f"seed-{task.seed}", result["metrics"])
+            folder = out_dir / task.variant / f"seed-{task.seed}"
+            write_seed(folder, result["metrics"])
+            try:  # every --report value must be there, or the report of this ablation could not be made
+                for ref in report or []:
+                    Metrics(folder).value(ref)
+            except ReportError as exc:
+                shutil.rmtree(folder, ignore_errors=True)
+                result = {**result, "ok": False, "log": f"--report: {exc}"}
+        if result["ok"]:
             done_keys[task.name] = keys[task.name]
             n = result["stages"]
             progress(f"[{(time.monotonic() - t0) / 60:5.1f} min] done   {task.name} ({n['ran']} stage(s) run, "
@@ -329,22 +287,32 @@ def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | 
             progress(f"[{(time.monotonic() - t0) / 60:5.1f} min] FAILED {task.name}; the end of its log:\n"
                      f"{result['log']}")
 
+    def manifest() -> dict:
+        variants: dict[str, list[int]] = {}
+        for t in tasks:
+            if t.name in done_keys:
+                variants.setdefault(t.variant, []).append(t.seed)
+        command = ["python", "-m", "dpmpbkit", "sweep", name, *[w for s in settings for w in ("-S", s)], "--seeds",
+                   *map(str, seeds), *(["--stages", *stages] if stages else []),
+                   *(["--report", *report] if report else [])]
+        return {"command": shlex.join(command), "variants": variants,
+                "report": list(report or old.get("report", [])), "stages": stages or [],
+                "tasks": dict(sorted(done_keys.items()))}
+
     if todo:
         progress(f"sweep {name}: {len(todo)} of {len(tasks)} tasks with the {executor} executor")
         run = local_executor(jobs) if executor == "local" else ray_executor(jobs, address)
-        run(run_task, [(str(root), str(work / name), t, stages, files, run_cache) for t in todo],
-            lambda c, r: on_done(c[2], r))
-    variants: dict[str, list[int]] = {}
-    for t in tasks:
-        if t.name in done_keys:
-            variants.setdefault(t.variant, []).append(t.seed)
-    command = ["python", "-m", "dpmpbkit", "sweep", name, *[w for s in settings for w in ("-S", s)], "--seeds",
-               *map(str, seeds), *(["--stages", *stages] if stages else []), *(["--report", *report] if report else [])]
-    manifest = {"command": shlex.join(command), "variants": variants,
-                "report": list(report or old.get("report", [])), "stages": stages or [],
-                "tasks": dict(sorted(done_keys.items()))}
-    write_json(manifest_path, manifest)
+        _STOPPING.clear()
+        try:
+            run(run_task, [(str(root), str(work / name), t, stages, files, run_cache) for t in todo],
+                lambda c, r: on_done(c[2], r), stop_tasks)
+        except BaseException:  # interrupted: the tasks that finished are kept (their files and the manifest)
+            write_json(manifest_path, manifest())
+            progress(f"sweep {name} interrupted: {len(done_keys)} of {len(tasks)} tasks kept in {out_dir}")
+            raise
+    result = manifest()
+    write_json(manifest_path, result)
     if failed:
         raise SweepFailed(f"sweep {name}: {len(failed)} of {len(tasks)} tasks failed ({', '.join(sorted(failed))}); "
                            f"the others' files are in {out_dir}")
-    return manifest
+    return result

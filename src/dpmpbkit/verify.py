@@ -1,11 +1,12 @@
 """Reproduction check: the work tree's metrics and figures (a fresh ``make repro``) against
 the committed ones (``git show <rev>:...``).
 
-On the machine that made the committed results every metric is equal and every figure
-byte-identical. On another CPU training moves the numbers a little (see the README:
-measured between two machines); ``verify`` then reports every number that moved, fails
-only on a relative change beyond ``--rtol`` or a changed claim verdict, and lists the
-figures whose bytes changed.
+On any x86-64 machine with AVX2 and FMA every metric is equal and every figure byte-identical
+(the numerics are pinned: :mod:`dpmpbkit.numerics`): ``reproduced: byte-identical``. Elsewhere
+(another architecture) numbers move; ``verify`` then lists what moved and says ``reproduced: N
+values moved, no verdict changed``. It fails (``FAILED: ...``, status 1) on a changed claim
+verdict, a missing or broken file, a value NaN on one side only, and, with ``--rtol``, a value
+moved beyond it: a flipped fall on one trial is no failure, a flipped verdict is.
 """
 
 from __future__ import annotations
@@ -20,11 +21,6 @@ from pathlib import Path
 from .analysis.claims import evaluate_claims
 from .analysis.claims import METRIC_FILES
 
-# What a rerun on another CPU moved (measured: the same commit's outputs from two CPUs, README
-# "Reproducing the results"): 1508 of 5003 values, half by < 1e-5 relative, 99 % by < 2e-3;
-# the largest a push E_z of an unstable closed loop, 2.1 %, and spreads over 5 trials
-# (``*_std``), up to 28 %.
-CROSS_MACHINE_RTOL = 0.05
 TIMINGS = ("metrics/bench.json", "metrics/pipeline_times.json")  # wall times, not results: never compared
 SPREAD_RTOL = 0.5  # for spreads over trials and seeds (names ending in _std or holding "spread")
 
@@ -46,6 +42,8 @@ class Change:
         a, b = self.committed, self.now
         if isinstance(a, bool) or isinstance(b, bool) or not all(isinstance(x, (int, float)) for x in (a, b)):
             return math.inf
+        if math.isnan(a) or math.isnan(b):  # NaN on one side only (both: no change is recorded)
+            return math.inf
         if a == b:
             return 0.0
         return abs(b - a) / abs(a) if a else math.inf  # of the committed value: a 10 % edit reads 10 %
@@ -57,15 +55,57 @@ class Report:
     numbers_compared: int = 0
     changes: list[Change] = field(default_factory=list)
     figures_moved: list[str] = field(default_factory=list)
+    figures_broken: list[str] = field(default_factory=list)  # empty or unreadable images in the work tree
     figures_compared: int = 0
     missing: list[str] = field(default_factory=list)  # committed files absent from the work tree
     verdicts_changed: list[tuple[str, str, str]] = field(default_factory=list)  # claim, committed, now
 
-    def beyond(self, rtol: float) -> list[Change]:
-        return [c for c in self.changes if c.relative > tolerance(c.where, rtol)]
+    def beyond(self, rtol: float | None) -> list[Change]:
+        """The changes beyond ``rtol`` (relative; spreads: SPREAD_RTOL when larger); none when rtol is None."""
+        return [] if rtol is None else [c for c in self.changes if c.relative > tolerance(c.where, rtol)]
 
-    def ok(self, rtol: float) -> bool:
-        return not self.beyond(rtol) and not self.verdicts_changed and not self.missing
+    @property
+    def nan_flips(self) -> list[Change]:
+        """Values that are NaN on one side only: a result that went wrong, or one that stopped going wrong."""
+        return [c for c in self.changes if any(isinstance(x, float) and math.isnan(x) for x in (c.committed, c.now))]
+
+    def ok(self, rtol: float | None = None) -> bool:
+        """Reproduced: nothing missing or broken, no NaN on one side only, no claim verdict changed (and,
+        with ``rtol``, no value moved beyond it)."""
+        return not (self.beyond(rtol) or self.verdicts_changed or self.missing or self.figures_broken
+                    or self.nan_flips)
+
+    def verdict(self, rtol: float | None = None) -> str:
+        """The one line a user concludes from: reproduced byte for byte, reproduced with values moved
+        (another architecture) and no verdict changed, or FAILED and why."""
+        if self.missing:
+            return f"FAILED: {', '.join(self.missing)} missing"
+        if self.figures_broken:
+            return f"FAILED: {', '.join(self.figures_broken)} empty or not an image"
+        if self.verdicts_changed:
+            return "FAILED: verdict of " + ", ".join(claim for claim, _, _ in self.verdicts_changed) + " changed"
+        if self.nan_flips:
+            return f"FAILED: {len(self.nan_flips)} value(s) NaN on one side only, e.g. {self.nan_flips[0].where}"
+        if self.beyond(rtol):
+            return f"FAILED: {len(self.beyond(rtol))} value(s) moved beyond --rtol {rtol:g}"
+        if not self.changes and not self.figures_moved:
+            return "reproduced: byte-identical"
+        worst = sorted(self.changes, key=lambda c: -c.relative)[:3]
+        largest = "; largest: " + ", ".join(f"{c.where} ({c.relative:.2g})" for c in worst) if worst else ""
+        return (f"reproduced: {len(self.changes)} values moved, {len(self.figures_moved)} figures changed, "
+                f"no verdict changed{largest}")
+
+
+def readable_image(path: Path) -> bool:
+    """True when ``path`` holds an image that decodes (a zero-byte or truncated PNG does not)."""
+    from PIL import Image
+
+    try:
+        with Image.open(path) as image:
+            image.load()
+        return True
+    except Exception:  # PIL raises many kinds (OSError, SyntaxError, ValueError...) for a broken file
+        return False
 
 
 def _json(data: bytes, where: str):
@@ -146,6 +186,9 @@ def verify(root: str | Path = ".", rev: str = "HEAD", wrong_pb_states_deg=()) ->
             report.missing.append(path)
             continue
         report.figures_compared += 1
+        if path.endswith((".png", ".gif")) and not readable_image(here):
+            report.figures_broken.append(path)
+            continue
         if hashlib.md5(_git_show(rev, path, root)).digest() != hashlib.md5(here.read_bytes()).digest():
             report.figures_moved.append(path)
     if committed_metrics:
@@ -161,8 +204,8 @@ def _number(text: str):
         return text
 
 
-def render(report: Report, rtol: float, rev: str, show: int = 12) -> str:
-    """What ``python -m dpmpbkit verify`` prints."""
+def render(report: Report, rtol: float | None, rev: str, show: int = 12) -> str:
+    """What ``python -m dpmpbkit verify`` prints; its last line is :meth:`Report.verdict`."""
     lines = [f"compared with {rev}: {report.files_compared} metric files ({report.numbers_compared} values), "
              f"{report.figures_compared} figures"]
     if report.missing:
@@ -171,12 +214,16 @@ def render(report: Report, rtol: float, rev: str, show: int = 12) -> str:
         lines.append("metrics: every value equal")
     else:
         worst = sorted(report.changes, key=lambda c: -c.relative)
+        beyond = "" if rtol is None else (f"; {len(report.beyond(rtol))} beyond --rtol {rtol:g} (spreads "
+                                          f"{max(rtol, SPREAD_RTOL):g})")
         lines.append(f"metrics: {len(report.changes)} values differ, largest relative change "
-                     f"{worst[0].relative:.2g}; {len(report.beyond(rtol))} beyond the tolerance ({rtol:g}, spreads "
-                     f"{max(rtol, SPREAD_RTOL):g})")
+                     f"{worst[0].relative:.2g}{beyond}")
         for c in worst[:show]:
-            mark = "  BEYOND" if c.relative > tolerance(c.where, rtol) else ""
+            mark = "  NaN ON ONE SIDE" if c in report.nan_flips else (
+                "  BEYOND" if rtol is not None and c.relative > tolerance(c.where, rtol) else "")
             lines.append(f"  {c.where}: {c.committed!r} -> {c.now!r} ({c.relative:.2g}){mark}")
+    if report.figures_broken:
+        lines.append(f"BROKEN figures (empty or not an image): {', '.join(report.figures_broken)}")
     lines.append("figures: every one byte-identical" if not report.figures_moved else
                  f"figures whose bytes changed: {', '.join(report.figures_moved)}")
     if report.verdicts_changed:
@@ -184,5 +231,5 @@ def render(report: Report, rtol: float, rev: str, show: int = 12) -> str:
             lines.append(f"CLAIM VERDICT CHANGED: {claim}: {old} -> {new}")
     else:
         lines.append("claims: every verdict unchanged")
-    lines.append("verify: " + ("passed" if report.ok(rtol) else "FAILED"))
+    lines.append(report.verdict(rtol))
     return "\n".join(lines)

@@ -50,7 +50,8 @@ def test_each_stage_module_belongs_to_its_stage_only():
 
 def test_no_file_but_config_io_seeding_is_a_dep_of_every_stage():
     listed = [deps for _, _, deps in stages()]
-    common = set.intersection(*listed) - {"src/dpmpbkit/__init__.py", "src/dpmpbkit/stages/__init__.py"}
+    common = set.intersection(*listed) - {"src/dpmpbkit/__init__.py", "src/dpmpbkit/numerics.py",
+                                          "src/dpmpbkit/stages/__init__.py"}
     analysis = {f"src/dpmpbkit/analysis/{m}.py" for m in ("__init__", "metrics", "pb_space", "tables")}
     assert common <= {"src/dpmpbkit/config", "src/dpmpbkit/io.py", "src/dpmpbkit/seeding.py",
                       "src/dpmpbkit/robot", "src/dpmpbkit/data.py"} | analysis, common

@@ -55,8 +55,22 @@ def test_a_changed_claim_verdict_fails_whatever_the_tolerance(repo):
 
 
 def test_moved_figures_and_missing_files_are_named(repo):
-    (repo / "figures/sim_pb.png").write_bytes(b"not the figure")
+    (repo / "figures/sim_pb.png").write_bytes((repo / "figures/sim_pb_map.png").read_bytes())  # another image
     (repo / "metrics/pb.json").unlink()
     report = verify(repo, "HEAD", WRONG)
     assert report.figures_moved == ["figures/sim_pb.png"]
     assert report.missing == ["metrics/pb.json"] and not report.ok(1.0)
+
+
+def test_the_last_line_says_what_to_conclude(repo):
+    from dpmpbkit.verify import render
+
+    assert render(verify(repo, "HEAD", WRONG), None, "HEAD").splitlines()[-1] == "reproduced: byte-identical"
+    _edit(repo, "control", lambda d: d["proposed"].update(E_z=d["proposed"]["E_z"] * 1.01))
+    moved = verify(repo, "HEAD", WRONG)
+    assert moved.ok() and moved.verdict().startswith("reproduced: 1 values moved, 0 figures changed, no verdict changed")
+    assert moved.verdict(0.001).startswith("FAILED: 1 value(s) moved beyond --rtol")
+    _edit(repo, "control", lambda d: d["proposed"].update(E_z=d["none"]["E_z"] * 1.5))
+    assert verify(repo, "HEAD", WRONG).verdict().startswith("FAILED: verdict of C4")
+    (repo / "metrics/pb.json").unlink()
+    assert verify(repo, "HEAD", WRONG).verdict() == "FAILED: metrics/pb.json missing"

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..names import cost_variant_run, shoe_state_key, wrong_pb_run, wrong_pb_state
-from .metrics import clearly_below
+from .metrics import clearly_below, sample_std
 
 
 # the metric files the claims read (metrics/<name>.json)
@@ -62,7 +62,7 @@ def _ms(values) -> str:
         return "n/a"
     if len(values) == 1:
         return f"{values[0]:.3g}"
-    return f"{values.mean():.3g} ± {values.std(ddof=1):.2g}"
+    return f"{values.mean():.3g} ± {sample_std(values):.2g}"
 
 
 def _get(run: dict, path: str):

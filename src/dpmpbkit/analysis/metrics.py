@@ -75,19 +75,44 @@ def tension_change(s, tension: slice) -> float:
 
 
 def push_metrics(record, tension: slice) -> dict:
-    """E_z (mean and standard deviation over trials), E_f (over all trials, and the standard
-    deviation of the per-trial values), falls (diverged simulations included), diverged and
+    """E_z (mean and sample standard deviation over trials), E_f (over all trials, and the sample
+    standard deviation of the per-trial values), falls (diverged simulations included), diverged and
     trials of one push test."""
     ez = zmp_error(record.s, record.z_offset, record.fall_step)
     ef_trials = [tension_change(record.s[i : i + 1], tension) for i in range(len(record.s))]
-    return {"E_z": float(ez.mean()), "E_z_std": float(ez.std()), "E_f": tension_change(record.s, tension),
-            "E_f_std": float(np.std(ef_trials)), "falls": record.falls, "diverged": int(np.sum(record.diverged)),
+    return {"E_z": float(ez.mean()), "E_z_std": sample_std(ez), "E_f": tension_change(record.s, tension),
+            "E_f_std": sample_std(ef_trials), "falls": record.falls, "diverged": int(np.sum(record.diverged)),
             "trials": int(len(record.s))}
+
+
+def sample_std(values) -> float:
+    """The sample standard deviation (ddof = 1) of ``values``: the one spread of the study's tests
+    (NaN for fewer than two values: no spread was measured)."""
+    values = np.asarray(values, dtype=float)
+    return float(np.std(values, ddof=1)) if len(values) > 1 else float("nan")
+
+
+def mean_and_se(values) -> tuple[float, float]:
+    """The mean of ``values`` and its standard error, sample_std / sqrt(n) (NaN for one value)."""
+    values = np.asarray(values, dtype=float)
+    return float(values.mean()), sample_std(values) / float(np.sqrt(len(values)))
+
+
+def difference_se(std_a: float, n_a: int, std_b: float, n_b: int) -> float:
+    """The standard error of the difference of two means, sqrt(s_a^2 / n_a + s_b^2 / n_b), from each
+    side's sample standard deviation (:func:`sample_std`) and count."""
+    return float(np.sqrt(std_a ** 2 / n_a + std_b ** 2 / n_b))
+
+
+def exceeds_two_se(gap: float, se: float) -> bool:
+    """Whether ``gap`` (> 0: in the direction asked) is larger than twice ``se``: the study's one test of
+    "clearly", for every claim, summary and table (SPEC section 8). An unknown SE (NaN) is never clear."""
+    return bool(np.isfinite(se) and gap > 2.0 * se)
 
 
 def clearly_below(a: dict, b: dict, metric: str = "E_z") -> bool:
     """Whether a's ``metric`` is below b's by more than twice the standard error of the
-    difference (from the spread over trials: ``<metric>_std`` and ``trials`` of each, as
+    difference (from the sample spread over trials: ``<metric>_std`` and ``trials`` of each, as
     :func:`push_metrics` gives them): the study's test of a gap between two controllers."""
-    n = min(a["trials"], b["trials"])
-    return bool(b[metric] - a[metric] > 2.0 * np.sqrt((a[f"{metric}_std"] ** 2 + b[f"{metric}_std"] ** 2) / n))
+    se = difference_se(a[f"{metric}_std"], a["trials"], b[f"{metric}_std"], b["trials"])
+    return exceeds_two_se(b[metric] - a[metric], se)

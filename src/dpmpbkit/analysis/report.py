@@ -11,8 +11,8 @@ The template is Markdown with references in double braces:
 * ``{{ table: NAME }}``: a table made by the function ``NAME`` the renderer is given;
 * ``{{ include: PATH }}``: the text of a generated file (e.g. ``metrics/claims.md``).
 
-A reference to a missing file or key is a :class:`ReportError` naming it; nothing is
-written then. :func:`typed_numbers` finds decimal numbers typed into the prose outside
+A reference to a missing file or key, or one whose value is NaN or infinite, is a
+:class:`ReportError` naming it; nothing is written then. :func:`typed_numbers` finds decimal numbers typed into the prose outside
 references (the paper's own constants, :data:`PAPER_NUMBERS`, each with its source, are
 allowed), so that a number in the text always comes from the pipeline.
 """
@@ -61,7 +61,7 @@ class Metrics:
     def _file(self, path: Path):
         if path not in self._files:
             try:
-                self._files[path] = json.loads(path.read_text())
+                self._files[path] = json.loads(path.read_text(encoding="utf-8"))
             except (OSError, json.JSONDecodeError) as exc:
                 raise ReportError(f"{path}: cannot be read as JSON ({exc})") from None
         return self._files[path]
@@ -97,8 +97,8 @@ class Metrics:
 def _formatted(value, spec: str, expression: str) -> str:
     if isinstance(value, (dict, list)):
         raise ReportError(f"reference {expression!r} is a {type(value).__name__}, not a value")
-    if isinstance(value, float) and not math.isfinite(value) and spec:
-        return str(value)
+    if isinstance(value, float) and not math.isfinite(value):  # a result that went wrong: never printed as a value
+        raise ReportError(f"reference {expression!r} is {value} (not a finite number): the stage that writes it failed")
     try:
         return format(value, spec)
     except (ValueError, TypeError) as exc:
@@ -134,7 +134,7 @@ def render(template: str, metrics: Metrics, tables: dict[str, Callable[[], str]]
             path = Path(root) / body.split(":", 1)[1].strip()
             if not path.is_file():
                 raise ReportError(f"include of {path}: no such file")
-            return path.read_text().rstrip("\n")
+            return path.read_text(encoding="utf-8").rstrip("\n")
         expression, _, spec = body.partition(" | ")
         return _formatted(evaluate(expression.strip(), metrics), spec.strip(), expression.strip())
 

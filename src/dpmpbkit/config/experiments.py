@@ -35,9 +35,11 @@ class DrawnStatesParams:
     spine_pitch_range_deg: tuple[float, float]
     ankle_offset_range_deg: tuple[float, float]
     placement: str
+    standing_check_steps: int  # control periods a drawn state must stand at theta_ref = 0, else it is redrawn
 
     def __post_init__(self):
         _check(self.n_states >= 2, "n_states", "must be >= 2")
+        _check(self.standing_check_steps >= 1, "standing_check_steps", "must be >= 1")
         _check(self.placement in DRAWN_PLACEMENTS, "placement", f"must be one of {DRAWN_PLACEMENTS}")
         for name in ("spine_pitch_range_deg", "ankle_offset_range_deg"):
             lo, hi = getattr(self, name)

@@ -145,7 +145,7 @@ def read_params_dict(path: str | Path = "params.yaml") -> dict:
     if not path.exists():
         raise FileNotFoundError(f"params file {path} does not exist")
     try:
-        with path.open() as fh:
+        with path.open(encoding="utf-8") as fh:
             data = yaml.safe_load(fh)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)

@@ -42,8 +42,11 @@ class PulseCheck:
 
 
 def response_correlation(a, b) -> float:
-    """Pearson correlation of two responses (-1 when either is flat: nothing to compare)."""
+    """Pearson correlation of two responses (-1 when either is flat: nothing to compare; NaN when
+    either holds a NaN: the gate then holds, as on any check it cannot make)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        return float("nan")
     if np.std(a) == 0.0 or np.std(b) == 0.0:
         return -1.0
     return float(np.corrcoef(a, b)[0, 1])
@@ -81,7 +84,8 @@ class ValidityGate:
             return True
         if self._latched is not None:
             return self._latched
-        return bool(self.errors) and self.model_error_m > self.threshold_m
+        # written as "not within": a NaN error (a NaN prediction) holds the gate
+        return bool(self.errors) and not self.model_error_m <= self.threshold_m
 
     def _note(self, s) -> None:
         predicted = getattr(self.controller, "predicted", None)
@@ -116,7 +120,7 @@ class ValidityGate:
                 response = self.controller.pulse_response(s, self.pulse.pulse_rad)
                 corr = response_correlation(response, self.pulse.reference)
                 self.pulse_correlations.append(corr)
-                self._pulse_hold = corr < self.pulse.min_correlation
+                self._pulse_hold = not corr >= self.pulse.min_correlation  # NaN: the check failed, hold
             if self.latch:
                 self._latched = self.holding  # from the steps before: the robot standing, undisturbed
         # the fallback acts every step, so its memory (a PD's last error) is current when it takes over

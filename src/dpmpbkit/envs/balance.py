@@ -109,15 +109,17 @@ class BalanceEnv(gym.Env):
         o.update(options or {})
         push = self._checked(o)
         self.body = BodyState(o["spine_deg"], o["offset_deg"], o["elbow_deg"], o["shoe"])
-        self.humanoid = self.plant(self.body, int(self.np_random.integers(2 ** 31)))
+        self.humanoid = None  # until this reset succeeds: a failed reset leaves no episode to step
         if self._camera is not None:
             self._camera.close()
             self._camera = None
-        obs = self.humanoid.reset()
+        robot = self.plant(self.body, int(self.np_random.integers(2 ** 31)))
+        obs = robot.reset()
         standing_s = []
         for _ in range(push.standing_steps):
             standing_s.append(obs)
-            obs = self.humanoid.step(0.0)
+            obs = robot.step(0.0)
+        self.humanoid = robot
         self.z_ref = np.mean([x[ZMP] for x in standing_s], axis=0)
         phase = o["push_phase_s"]
         if phase is None:

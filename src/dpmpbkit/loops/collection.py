@@ -8,14 +8,66 @@ segment starts (see :class:`dpmpbkit.data.Dataset`).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from ..config import CollectParams
+from ..config import CollectParams, DrawnStatesParams
 from ..control import make_policy
 from ..data import Dataset
-from ..robot import BodyState, PlantKind
-from ..seeding import child_seeds, collect_stream
+from ..robot import BodyState, PlantKind, RobotFellError
+from ..seeding import child_seeds, collect_stream, stream, stream_seed
 from .driver import drive
+
+MAX_REDRAWS = 20  # redraws of one drawn state that cannot stand before the collection is refused
+
+
+def stands(plant: PlantKind, body: BodyState, steps: int, seed: int) -> bool:
+    """Whether the robot stands up in ``body`` and stays up for ``steps`` control periods at theta_ref = 0
+    (as before a push: :func:`dpmpbkit.loops.push_test` refuses a body state that does not)."""
+    robot = plant(body, seed)
+    try:
+        robot.reset()
+    except RobotFellError:
+        return False
+    for _ in range(steps):
+        robot.step(0.0)
+        if robot.fallen:
+            return False
+    return True
+
+
+def standing_drawn_states(states: list[BodyState], drawn: DrawnStatesParams, plant: PlantKind,
+                          seed: int) -> tuple[list[BodyState], list[dict]]:
+    """``states`` (drawn by :func:`dpmpbkit.robot.drawn_body_states`) with each one that cannot stand
+    (:func:`stands`, ``drawn.standing_check_steps``) redrawn inside the same strata of both axes, so the
+    Latin hypercube keeps one state per stratum. Returns the states and one record per redraw
+    (the state refused, the one kept, the attempts). With ``placement: lattice`` there is nothing
+    to redraw: a state that cannot stand is a ValueError, as is one still falling after MAX_REDRAWS."""
+    n = drawn.n_states
+    ranges = (drawn.spine_pitch_range_deg, drawn.ankle_offset_range_deg)
+    kept, redraws = [], []
+    for k, body in enumerate(states):
+        candidate, attempt = body, 0
+        while not stands(plant, candidate, drawn.standing_check_steps, stream_seed(seed, "drawn_standing", k, attempt)):
+            if drawn.placement == "lattice":
+                raise ValueError(f"drawn training state {candidate.name} cannot stand, and lattice placement has no "
+                                 "other value in its stratum: narrow drawn_states' ranges or use placement stratum")
+            attempt += 1
+            if attempt > MAX_REDRAWS:
+                raise ValueError(f"drawn training state {k} ({body.name}): no state of its strata stood in "
+                                 f"{MAX_REDRAWS} redraws; narrow drawn_states' ranges")
+            rng = np.random.default_rng(stream(seed, "drawn_redraw", k, attempt))
+            values = []
+            for (lo, hi), v in zip(ranges, (body.spine_pitch_deg, body.ankle_offset_deg)):
+                stratum = min(n - 1, int((v - lo) / (hi - lo) * n))
+                values.append(float(np.round(lo + (stratum + rng.uniform()) / n * (hi - lo), 2)))
+            candidate = dataclasses.replace(body, spine_pitch_deg=values[0], ankle_offset_deg=values[1])
+        if attempt:
+            redraws.append({"drawn": [body.spine_pitch_deg, body.ankle_offset_deg],
+                            "kept": [candidate.spine_pitch_deg, candidate.ankle_offset_deg], "attempts": attempt})
+        kept.append(candidate)
+    return kept, redraws
 
 
 def collect(method: str, body_states: list[BodyState], plant: PlantKind,

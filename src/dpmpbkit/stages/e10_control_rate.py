@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.metrics import ZMP_BOUND_M, clearly_below, push_metrics
+from ..analysis.metrics import ZMP_BOUND_M, clearly_below, push_metrics, sample_std
 from ..config import (CollectParams, ControlParams, ControlRateParams, OnlineParams, PushParams, RateSetting, RobotParams,
                       ShoeParams, TrainParams, rate_online, rate_setting)
 from ..control import (HoldController, PDController, dpmpb_controller_factory, multirate_controller_factory,
@@ -196,7 +196,7 @@ def run(seed: int, robot: RobotParams, shoes: dict[str, ShoeParams], collect_par
             m = push_metrics(rec, TENSION)  # E_z: the paper's sum over control steps
             standing_s, after_s = setting.push.standing_steps * period, setting.push.steps * period
             ez = integral_zmp_error(fine.traces, standing_s, after_s)
-            m.update({"E_z_integral_ms": float(ez.mean()), "E_z_integral_ms_std": float(ez.std())})
+            m.update({"E_z_integral_ms": float(ez.mean()), "E_z_integral_ms_std": sample_std(ez)})
             row["runs"][run_name] = m
             first = np.asarray(fine.traces[0], dtype=float)
             n_stand = int(round(standing_s / MEASURE_PERIOD_S))

@@ -11,13 +11,12 @@ non-minimum-phase start that makes the usual PD sign wrong on this plant (SPEC 1
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..analysis.metrics import push_metrics
+from ..analysis.metrics import difference_se, exceeds_two_se, push_metrics
 from ..config import CollectParams, MyoLegBodyChangeParams, MyoLegParams, PushParams
 from ..control import HoldController
 from ..io import write_json
@@ -94,10 +93,10 @@ def run(seed: int, myoleg: MyoLegParams, collect: CollectParams, push: PushParam
     base = metrics["nominal"]
     for m in metrics.values():
         if m.get("stands"):
-            se = math.sqrt((m["E_z_std"] ** 2 + base["E_z_std"] ** 2) / max(1, min(m["trials"], base["trials"]) - 1))
+            se = difference_se(m["E_z_std"], m["trials"], base["E_z_std"], base["trials"])
             m["E_z_change"] = m["E_z"] - base["E_z"]
             m["E_z_change_se"] = se
-            m["clearly_changed"] = bool(abs(m["E_z_change"]) > 2 * se)
+            m["clearly_changed"] = exceeds_two_se(abs(m["E_z_change"]), se)
     body = BodyState(0.0, 0.0, 0.0, collect.shoe)
     step_seed = stream_seed(seed, "step_response")
     step = {}

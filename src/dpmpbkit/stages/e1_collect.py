@@ -10,6 +10,7 @@ from ..analysis.metrics import collect_metrics
 from ..config import COLLECTION_METHODS, CollectParams, DrawnStatesParams, ShoeExperimentParams
 from ..data import Dataset
 from ..loops import collect
+from ..loops.collection import standing_drawn_states
 from ..robot import PlantKind, drawn_body_states, shoe_body_state, shoe_state_names, sim_body_states
 from ..seeding import collection_key, stream
 
@@ -22,7 +23,7 @@ EXPERIMENTS = ("sim", "shoes", "drawn")
 class CollectResult:
     method: str
     dataset: Dataset
-    metrics: dict  # falls, steps kept, character of the commands (collect_metrics)
+    metrics: dict  # falls, steps kept, character of the commands (collect_metrics); drawn: the states redrawn
     control_period_s: float
 
 
@@ -41,11 +42,18 @@ def run(method: str, experiment: str, seed: int, plant: PlantKind,
                   for n in shoe_state_names(shoe_experiment)]
     else:
         states = drawn_body_states(drawn, collect_params.shoe, stream(seed, "drawn_states"))
-    key = collection_key(COLLECTION_METHODS.index(method), experiment)
     for body in states:
         plant.check_body_state(body)
+    redraws = None
+    if experiment == "drawn":  # a drawn state that cannot stand is redrawn in its strata (and recorded)
+        states, redraws = standing_drawn_states(states, drawn, plant, seed)
+    key = collection_key(COLLECTION_METHODS.index(method), experiment)
     dataset = collect(method, states, plant, collect_params, seed, key, progress=progress)
-    return CollectResult(method, dataset, collect_metrics(dataset), plant.control_period_s)
+    metrics = collect_metrics(dataset)
+    if redraws is not None:
+        metrics = {**metrics, "redrawn_states": redraws,
+                   "body_states_deg": [[b.spine_pitch_deg, b.ankle_offset_deg] for b in states]}
+    return CollectResult(method, dataset, metrics, plant.control_period_s)
 
 
 def figures(result: CollectResult) -> dict:
@@ -54,5 +62,10 @@ def figures(result: CollectResult) -> dict:
     return {"collection": plot_collection({result.method: result.dataset}, result.control_period_s)}
 
 
-def save(result: CollectResult, out_path: str | Path) -> None:
+def save(result: CollectResult, out_path: str | Path, metrics_path: str | Path | None = None) -> None:
+    """The data file, and with ``metrics_path`` the collection's metrics (drawn: the states redrawn)."""
+    from ..io import write_json
+
     result.dataset.save(out_path)
+    if metrics_path:
+        write_json(metrics_path, result.metrics)

@@ -48,7 +48,7 @@ def controllers(seed: int, plant: PlantKind, collect: CollectParams,
     tuned = tune_pd(plant, push, body, stream_seed(seed, "pd_tuning"), progress=progress)
     runs["pd_tuned"] = (f"tuned PD (ours): $K_P$ = {tuned['kp']:g} rad/m, $K_D$ = {tuned['kd']:g} rad s/m",
                         lambda: PDController(tuned["kp"], tuned["kd"], period))
-    derived = {"pd_tuned": tuned, "wrong_pb": {}}
+    derived = {"robot": plant.name, "pd_tuned": tuned, "wrong_pb": {}}  # the robot: the gains are this plant's
     trained = {m: TrainedModel.load(Path(model_dir) / f"{m}.pt", plant.name, period)
                for m in {*collect.methods, "proposed"}}
     for method in collect.methods:

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import controllers
-from ..analysis.metrics import clearly_below, push_metrics
+from ..analysis.metrics import clearly_below, mean_and_se, push_metrics
 from ..config import CollectParams, ControlParams, GeneralisationParams, OnlineParams, PushParams
 from ..io import write_json
 from ..loops import push_test
@@ -37,6 +37,7 @@ class GeneralisationResult:
     trained_states: dict[str, list[list[float]]]  # design -> its training body states (spine, offset)
     grid: tuple[tuple[float, ...], tuple[float, ...]]  # (spine values, offset values)
     pulse_reference_m: dict[str, list[float]]  # training run (an ensemble's first) -> the gate's reference
+    pulse_reference_left_out: dict[str, list[str]]  # that run -> trained states left out of it (the robot fell standing)
     design_runs: dict[str, list[str]]  # design -> the training runs of its models (several: an ensemble)
     axis_labels: tuple[str, str]  # the robot's names of the grid's axes (spine pitch / torso lean, offset)
 
@@ -149,7 +150,7 @@ def summarise(states: list[dict]) -> dict:
         }
         gap = [s["runs"][name]["ratio_to_none"] - s["runs"]["pd_tuned"]["ratio_to_none"] for s in states]
         summary[name]["mean_ratio_minus_pd"] = float(np.mean(gap))  # < 0: better than the tuned PD on average
-        summary[name]["mean_ratio_minus_pd_se"] = float(np.std(gap, ddof=1) / np.sqrt(len(gap))) if len(gap) > 1 else None
+        summary[name]["mean_ratio_minus_pd_se"] = mean_and_se(gap)[1] if len(gap) > 1 else None
         if "gate_held_steps" in states[0]["runs"][name]:  # gated: where the model itself acted in every trial
             acted = [s["runs"][name]["ratio_to_none"] for s in states if s["runs"][name]["gate_held_steps"] == 0]
             summary[name]["states_model_acted"] = len(acted)
@@ -190,7 +191,8 @@ def run(seed: int, plant: PlantKind, collect: CollectParams, online: OnlineParam
     trained_states = {name: d.trained[0].grid.tolist() for name, d in designs.items()}
     return GeneralisationResult(states, summarise(states), trained_states,
                                 (tuple(g.spine_pitch_deg), tuple(g.ankle_offset_deg)),
-                                {runs[0]: ref.tolist() for runs, ref in references.items()},
+                                {runs[0]: ref.response.tolist() for runs, ref in references.items()},
+                                {runs[0]: list(ref.left_out) for runs, ref in references.items()},
                                 {name: list(d.runs) for name, d in g.designs.items()}, plant.axis_labels)
 
 
@@ -224,7 +226,9 @@ def save(result: GeneralisationResult, metrics_path: str | Path, states_path: st
 
     write_json(metrics_path, {"summary": result.summary})
     write_json(states_path, {"states": result.states, "trained_states": result.trained_states,
-                             "pulse_reference_m": result.pulse_reference_m, "design_runs": result.design_runs,
+                             "pulse_reference_m": result.pulse_reference_m,
+                             "pulse_reference_left_out": result.pulse_reference_left_out,
+                             "design_runs": result.design_runs,
                              "grid": {"spine_pitch_deg": list(result.grid[0]),
                                       "ankle_offset_deg": list(result.grid[1])}})
     figs = figures(result)

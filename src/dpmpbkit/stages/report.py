@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..analysis.claims import evaluate_claims, read_metric_files, render_markdown
+from ..analysis.metrics import exceeds_two_se, mean_and_se
 from ..analysis.report import Metrics, render
 from ..io import write_text
 
@@ -39,7 +40,7 @@ def claims_table(metrics_dir: Path, seed: int, wrong_pb_states_deg) -> str:
 def designs_table(metrics_dir: Path, designs: dict) -> str:
     """E9: every design and baseline over the grid (mean and worst E_z / E_z(None), states
     clearly better / worse than None, falls)."""
-    summary = json.loads((metrics_dir / "generalisation.json").read_text())["summary"]
+    summary = json.loads((metrics_dir / "generalisation.json").read_text(encoding="utf-8"))["summary"]
     rows = []
     for name, label in [("none", "None"), ("pd_tuned", "tuned PD (E5's gains)")] + [
             (f"{d}_{p}", f"{d} design, {'online' if p == 'online' else 'nearest trained'} p")
@@ -54,7 +55,7 @@ def designs_table(metrics_dir: Path, designs: dict) -> str:
 def body_changes_table(metrics_dir: Path) -> str:
     """E11: E_z with None after E5's push on MyoLeg for every body change, and its change from
     the nominal body in standard errors (metrics/myoleg_body_changes.json)."""
-    changes = json.loads((metrics_dir / "myoleg_body_changes.json").read_text())["changes"]
+    changes = json.loads((metrics_dir / "myoleg_body_changes.json").read_text(encoding="utf-8"))["changes"]
     rows = []
     for name, m in sorted(changes.items(), key=lambda kv: kv[0] != "nominal"):  # nominal first
         if not m["stands"]:
@@ -68,7 +69,7 @@ def body_changes_table(metrics_dir: Path) -> str:
 
 def body_changes_largest(metrics_dir: Path, n: int = 3) -> str:
     """E11: the ``n`` body changes that raise E_z (None) the most, in words."""
-    changes = json.loads((metrics_dir / "myoleg_body_changes.json").read_text())["changes"]
+    changes = json.loads((metrics_dir / "myoleg_body_changes.json").read_text(encoding="utf-8"))["changes"]
     measured = sorted(((m["E_z"], name) for name, m in changes.items() if m["stands"] and name != "nominal"),
                       reverse=True)[:n]
     return ", ".join(f"{ez:.2f} m with {name}" for ez, name in measured)
@@ -77,7 +78,7 @@ def body_changes_largest(metrics_dir: Path, n: int = 3) -> str:
 def train_step_table(metrics_dir: Path) -> str:
     """``python -m dpmpbkit bench train``: one training step in parts, autograd against the compiled
     trainer (metrics/bench.json's train_step)."""
-    step = json.loads((metrics_dir / "bench.json").read_text()).get("train_step")
+    step = json.loads((metrics_dir / "bench.json").read_text(encoding="utf-8")).get("train_step")
     if step is None or "speedup" not in next(iter(step["runs"].values())):
         return "(not measured yet: `python -m dpmpbkit bench train`)"
     rows = []
@@ -104,7 +105,7 @@ def bench_table(metrics_dir: Path) -> str:
     path = metrics_dir / "bench.json"
     if not path.exists():
         return "No benchmark recorded (`python -m dpmpbkit bench control` writes metrics/bench.json)."
-    b = json.loads(path.read_text())
+    b = json.loads(path.read_text(encoding="utf-8"))
     rows = [["5 Hz, N_step 6 (E5)", _g(b["control_ms_median"]), _g(b["control_ms_p90"]),
              _g(b["reference_ms_median"]), _g(b["speedup"]), _g(b["online_update_ms_median"]), "200", "–"]]
     for rate, r in sorted(b.get("rates", {}).items(), key=lambda kv: -kv[1]["period_ms"]):
@@ -129,7 +130,7 @@ NOT_RECORDED = "No run recorded (`python tools/repro.py --record` writes metrics
 def _pipeline_times(metrics_dir: Path) -> dict | None:
     """metrics/pipeline_times.json (the last recorded full run), or None before the first."""
     path = metrics_dir / "pipeline_times.json"
-    return json.loads(path.read_text()) if path.exists() else None
+    return json.loads(path.read_text(encoding="utf-8")) if path.exists() else None
 
 
 def stage_times_table(metrics_dir: Path) -> str:
@@ -183,7 +184,7 @@ def ablations_table(metrics_dir: Path) -> str:
     """Every committed ablation (``metrics/ablations/<name>/``): its command and, per variant, the
     mean ± standard error over seeds of the values its manifest names (n: the seeds)."""
     root = metrics_dir / ABLATIONS_DIR
-    manifests = {path: json.loads(path.read_text())
+    manifests = {path: json.loads(path.read_text(encoding="utf-8"))
                  for path in (sorted(root.glob("*/manifest.json")) if root.is_dir() else [])}
     manifests = {path: m for path, m in manifests.items() if m["variants"]}  # every task failed: nothing to show
     if not manifests:
@@ -197,9 +198,8 @@ def ablations_table(metrics_dir: Path) -> str:
             cells = [variant, len(seeds)]
             for ref in manifest["report"]:
                 values = [float(metrics.value(f"{variant}/seed-{s}/{ref}")) for s in seeds]
-                mean = sum(values) / len(values)
+                mean, se = mean_and_se(values)
                 if len(values) > 1:
-                    se = (sum((v - mean) ** 2 for v in values) / (len(values) - 1) / len(values)) ** 0.5
                     cells.append(f"{_g(mean)} ± {_g(se, 2)}")
                     stats[variant, ref] = (mean, se)
                 else:
@@ -218,7 +218,7 @@ def _gaps(manifest: dict, stats: dict) -> str:
         for ref in manifest["report"]:
             if (variant, ref) in stats and (first, ref) in stats:
                 (m, se), (m0, se0) = stats[variant, ref], stats[first, ref]
-                if abs(m - m0) > 2.0 * (se ** 2 + se0 ** 2) ** 0.5:
+                if exceeds_two_se(abs(m - m0), (se ** 2 + se0 ** 2) ** 0.5):
                     found.append(f"`{variant}` {'higher' if m > m0 else 'lower'} on `{ref}`")
     return (f"Against `{first}`, beyond two standard errors over seeds: "
             + ("; ".join(found) if found else "no gap") + ".")
@@ -240,7 +240,7 @@ def run(template_path: str | Path, metrics_dir: str | Path, params_path: str | P
               "body_changes": lambda: body_changes_table(metrics_dir),
               "body_changes_largest": lambda: body_changes_largest(metrics_dir),
               "train_step": lambda: train_step_table(metrics_dir)}
-    text = render(Path(template_path).read_text(), Metrics(metrics_dir, read_params_dict(params_path)), tables, root)
+    text = render(Path(template_path).read_text(encoding="utf-8"), Metrics(metrics_dir, read_params_dict(params_path)), tables, root)
     return ReportResult(text)
 
 
