@@ -32,6 +32,21 @@ def pytest_sessionfinish(session, exitstatus):
         json.dumps({"test_s": round(time.monotonic() - _STARTED, 1), "tests": session.testscollected}) + "\n")
 
 
+@pytest.fixture
+def results_repo(tmp_path):
+    """A git repository holding a copy of the committed metrics and figures (for ``verify``)."""
+    import shutil
+    import subprocess
+
+    for folder in ("metrics", "figures"):
+        shutil.copytree(ROOT / folder, tmp_path / folder)
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    subprocess.run(git + ["init", "-q"], cwd=tmp_path, check=True)
+    subprocess.run(git + ["add", "-A"], cwd=tmp_path, check=True)
+    subprocess.run(git + ["commit", "-qm", "results"], cwd=tmp_path, check=True)
+    return tmp_path
+
+
 @pytest.fixture(scope="session")
 def params():
     return PARAMS

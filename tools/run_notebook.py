@@ -161,11 +161,39 @@ def _pinned_env(source: Path) -> dict[str, str]:
     return {k: v for k, v in module.pinned_env().items() if k not in os.environ}
 
 
+def _ipc_in_private_folder(mixin) -> None:
+    """The kernel's IPC sockets go beside its connection file, in the stage's private folder (their default,
+    "kernel-ipc", is relative to the project's root, where a killed stage would leave them)."""
+    def ip_default(self):
+        return os.path.join(PRIVATE_TMP[0], "kernel-ipc")
+
+    for cls in [mixin, *_subclasses(mixin)]:  # traitlets looks the default up in each class's own table
+        for table in ("_trait_default_generators", "_all_trait_default_generators"):
+            generators = cls.__dict__.get(table)
+            if generators is not None and "ip" in generators:
+                generators["ip"] = ip_default
+
+
+def _subclasses(cls) -> list:
+    out = []
+    for sub in cls.__subclasses__():
+        out += [sub, *_subclasses(sub)]
+    return out
+
+
 def run_papermill(args: list[str]) -> tuple[int, str]:
     """papermill's own command line with ``args``, in this process: (exit status, the error's
     text, empty on success). A failed cell prints papermill's traceback, status 1."""
     import nbclient.exceptions
+    from jupyter_client.connect import ConnectionFileMixin
     from papermill.cli import papermill as papermill_cli
+
+    # the kernel talks over local (IPC) sockets in the private folder, not TCP ports: no port race between
+    # two stages, and no "running over TCP without encryption" warning in every log; TCP where the folder's
+    # path is too long for a socket's (about 107 bytes on Linux)
+    if PRIVATE_TMP and len(os.path.join(PRIVATE_TMP[0], "kernel-ipc-65535").encode()) <= 100:
+        ConnectionFileMixin.class_traits()["transport"].default_value = "ipc"
+        _ipc_in_private_folder(ConnectionFileMixin)
 
     try:
         papermill_cli.main(args=args, prog_name="papermill", standalone_mode=False)

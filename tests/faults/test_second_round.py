@@ -13,7 +13,6 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,17 +34,6 @@ def one_line(err: str) -> str:
 
 
 # 1. verify: a NaN on one side only, and a broken figure, fail
-
-@pytest.fixture
-def results_repo(tmp_path):
-    for folder in ("metrics", "figures"):
-        shutil.copytree(ROOT / folder, tmp_path / folder)
-    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
-    subprocess.run(git + ["init", "-q"], cwd=tmp_path, check=True)
-    subprocess.run(git + ["add", "-A"], cwd=tmp_path, check=True)
-    subprocess.run(git + ["commit", "-qm", "results"], cwd=tmp_path, check=True)
-    return tmp_path
-
 
 def _set_summary(repo, value):
     path = repo / "metrics" / "summary.json"

@@ -85,6 +85,18 @@ def test_a_second_working_copy_sharing_the_venv_runs_its_own_code(tmp_path):
     assert list(temp.iterdir()) == []  # no kernel connection file, no private temp folder left
 
 
+def test_the_kernel_speaks_over_ipc_sockets_in_the_private_folder(tmp_path):
+    """No TCP port to race for, no "running over TCP without encryption" line in every stage log, no socket
+    file left in the project (the temporary folder's path short enough for a socket's)."""
+    notebook(tmp_path / "nb.ipynb", "import glob, json, os\n"
+                                    "print(json.load(open(glob.glob(os.environ['TMPDIR'] + '/*.json')[0]))['transport'])")
+    out = subprocess.run([sys.executable, str(RUNNER), str(tmp_path / "nb.ipynb"), str(tmp_path / "out.ipynb")],
+                         cwd=ROOT, env=dict(os.environ, TMPDIR="/tmp"), capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "ipc" in (tmp_path / "out.ipynb").read_text()
+    assert "IPKernelApp" not in out.stderr and not list(ROOT.glob("kernel-ipc*")), out.stderr
+
+
 def test_the_package_refuses_to_run_another_copys_code():
     env = dict(os.environ, DPMPBKIT_SOURCE="/elsewhere/src", PYTHONPATH=str(ROOT / "src"))
     out = subprocess.run([sys.executable, "-c", "import dpmpbkit"], env=env, capture_output=True, text=True)

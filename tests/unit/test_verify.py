@@ -1,27 +1,17 @@
 """The reproduction check finds every moved number, moved figure and changed verdict."""
 
 import json
-import shutil
-import subprocess
 
 import pytest
 
-from conftest import ROOT
 from dpmpbkit.verify import verify
 
 WRONG = [(-5.0, -0.5), (5.0, 0.5)]
 
 
 @pytest.fixture
-def repo(tmp_path):
-    """A git repository holding a copy of the committed metrics and figures."""
-    for folder in ("metrics", "figures"):
-        shutil.copytree(ROOT / folder, tmp_path / folder)
-    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
-    subprocess.run(git + ["init", "-q"], cwd=tmp_path, check=True)
-    subprocess.run(git + ["add", "-A"], cwd=tmp_path, check=True)
-    subprocess.run(git + ["commit", "-qm", "results"], cwd=tmp_path, check=True)
-    return tmp_path
+def repo(results_repo):
+    return results_repo
 
 
 def _edit(repo, name, change):
