@@ -1,4 +1,4 @@
-"""The study's controllers, each one object: ``load(name, params)`` (floor 6, beside the stages).
+"""The study's controllers, each one object: ``load(name, params)`` (floor 5.5, between loops and stages).
 
 A :class:`Design` is built from params.yaml and the pipeline's files (model files, E5's tuned
 PD in ``metrics/control_setup.json``) and makes controllers (the ``Controller`` protocol of

@@ -17,9 +17,9 @@ import sys
 import time
 from pathlib import Path
 
-from .analysis.claims import (METRIC_FILES, evaluate_claims, read_metric_files, render_markdown, render_per_seed,
-                              render_verdicts)
+from .analysis.claims import evaluate_claims, read_metric_files, render_markdown, render_per_seed, render_verdicts
 from .io import block_markers, write_block, write_json, write_text
+from .names import METRIC_FILES
 
 BEGIN, END = block_markers("claims")
 SEEDS_DIR = Path("metrics/seeds")

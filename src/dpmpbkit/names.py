@@ -9,6 +9,19 @@ from __future__ import annotations
 
 BASELINE_RUNS = ("none", "pd1", "pd2", "pd_tuned")  # E5's controllers without a model
 
+FILE_PREFIX = {"humanoid": "", "myoleg": "myoleg_"}  # a robot's metric files: metrics/<prefix><name>.json
+
+
+def metric_file(name: str, robot: str = "humanoid") -> str:
+    """The stem of a metric file of ``robot``, e.g. "control" (ours) or "myoleg_control" (MyoLeg, E11)."""
+    return FILE_PREFIX[robot] + name
+
+
+# the metric files the claims are read from: ours (E1-E10), then MyoLeg's (E11)
+CLAIM_METRICS = {"humanoid": ("collect", "train", "pb", "online", "control", "shoes", "generalisation", "control_rate"),
+                 "myoleg": ("collect", "pb", "online", "control", "generalisation")}
+METRIC_FILES = tuple(metric_file(name, robot) for robot, names in CLAIM_METRICS.items() for name in names)
+
 
 def state_key(spine_deg: float, offset_deg: float) -> str:
     """Key of a (spine, offset) body state in metrics/online.json, e.g. "-5_0.5"."""

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .analysis.claims import evaluate_claims
-from .analysis.claims import METRIC_FILES
+from .names import METRIC_FILES
 
 TIMINGS = ("metrics/bench.json", "metrics/pipeline_times.json")  # wall times, not results: never compared
 SPREAD_RTOL = 0.5  # for spreads over trials and seeds (names ending in _std or holding "spread")

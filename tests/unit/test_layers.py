@@ -7,7 +7,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "pipeline"))
 
 from stage_imports import SRC, _imports_of_source, module_file  # noqa: E402
 
-# floor of each top-level part of the package (STYLE.md): a module may import only its own
+# floor of each top-level part of the package (the README's Layout): a module may import only its own
 # floor's modules and lower floors.
 FLOORS = {"config": 1, "io": 1, "seeding": 1, "names": 1, "machine": 1, "parallel": 1, "robot": 2, "study": 2.5, "data": 3, "control": 3, "model": 4,
           "analysis": 4, "loops": 5, "envs": 5, "stages": 6, "controllers": 5.5, "cli": 7, "bench": 7, "bench_rates": 7, "bench_kernels": 7, "bench_train": 7, "bench_sweep": 7, "bench_pin": 7, "multiseed": 7, "sweep": 7, "sweep_executors": 7, "sweep_settings": 7, "verify": 7, "cli_parser": 7, "cli_controllers": 7, "cli_checks": 7, "__main__": 7, "numerics": 1}

@@ -13,13 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..names import cost_variant_run, shoe_state_key, wrong_pb_run, wrong_pb_state
+from ..names import METRIC_FILES, cost_variant_run, metric_file, shoe_state_key, wrong_pb_run, wrong_pb_state
 from .metrics import clearly_below, sample_std
+from .tables import markdown_table
 
 
 # the metric files the claims read (metrics/<name>.json)
-METRIC_FILES = ("collect", "train", "pb", "online", "control", "shoes", "generalisation", "control_rate",
-                "myoleg_collect", "myoleg_pb", "myoleg_online", "myoleg_control", "myoleg_generalisation")
 MYOLEG = "E11/"  # the paper's claims measured again on MyoLeg (E11): "E11/C4 ...", ...
 
 
@@ -195,11 +194,14 @@ def _push_claims(runs: list[dict], wrong_pb_states_deg) -> list[ClaimRow]:
 def _myoleg_claims(runs: list[dict]) -> list[ClaimRow]:
     """C1-C9, C12 and C13 (ours) on MyoLeg (E11), from its files myoleg_<name>.json; the rows
     measured on our robot too start with :data:`MYOLEG`."""
-    learning = [{name: r[f"myoleg_{name}"] for name in ("collect", "pb", "online")} for r in runs
-                if all(f"myoleg_{name}" in r for name in ("collect", "pb", "online"))]
-    myoleg = [{"control": r["myoleg_control"], **({"generalisation": r["myoleg_generalisation"]}
-                                                   if "myoleg_generalisation" in r else {})}
-              for r in runs if "myoleg_control" in r]
+    def of(name: str) -> str:
+        return metric_file(name, "myoleg")
+
+    learning = [{name: r[of(name)] for name in ("collect", "pb", "online")} for r in runs
+                if all(of(name) in r for name in ("collect", "pb", "online"))]
+    myoleg = [{"control": r[of("control")], **({"generalisation": r[of("generalisation")]}
+                                                if of("generalisation") in r else {})}
+              for r in runs if of("control") in r]
     wrong = sorted({k for r in myoleg for k in r["control"] if k.startswith("proposed_pb_")})
     rows = _learning_claims(learning) if learning else []
     rows += _push_claims(myoleg, [wrong_pb_state(k) for k in wrong]) if len(wrong) == 2 else []
@@ -306,18 +308,15 @@ def render_markdown(rows: list[ClaimRow], seeds: list[int]) -> str:
         head = f"Measured with seed {seeds[0]} (one whole-pipeline run; spread over seeds: `claims --seeds`).\n\n"
     else:
         head = f"Measured over seeds {', '.join(map(str, seeds))} (mean ± standard deviation over seeds).\n\n"
-    lines = ["| claim | paper | ours | verdict |", "|---|---|---|---|"]
-    for r in rows:
-        lines.append(f"| {r.claim} | {r.paper} | {r.ours} | {r.verdict} |")
-    return head + "\n".join(lines) + "\n"
+    return head + markdown_table(["claim", "paper", "ours", "verdict"],
+                                 [[r.claim, r.paper, r.ours, r.verdict] for r in rows]) + "\n"
 
 
 def render_verdicts(rows: list[ClaimRow], seeds: list[int]) -> str:
     """The claims and their verdicts alone, one line each (the README's short table)."""
-    lines = [f"| claim (seeds {', '.join(map(str, seeds))}) | verdict |", "|---|---|"]
-    lines += [f"| {r.claim} | {'**' + r.verdict + '**' if r.held == r.seeds and r.seeds else r.verdict} |"
-              for r in rows]
-    return "\n".join(lines) + "\n"
+    return markdown_table([f"claim (seeds {', '.join(map(str, seeds))})", "verdict"],
+                          [[r.claim, "**" + r.verdict + "**" if r.held == r.seeds and r.seeds else r.verdict]
+                           for r in rows]) + "\n"
 
 
 def per_seed_rows(runs: list[dict], wrong_pb_states_deg) -> list[tuple[str, list]]:
@@ -341,8 +340,6 @@ def per_seed_rows(runs: list[dict], wrong_pb_states_deg) -> list[tuple[str, list
 
 def render_per_seed(runs: list[dict], seeds: list[int], wrong_pb_states_deg) -> str:
     """The per-seed numbers as Markdown (generated from the metric files, never typed)."""
-    lines = ["| per seed | " + " | ".join(f"seed {s}" for s in seeds) + " |", "|---|" + "---|" * len(seeds)]
-    for label, values in per_seed_rows(runs, wrong_pb_states_deg):
-        cells = ["n/a" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v)) for v in values]
-        lines.append(f"| {label} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    rows = [[label, *("n/a" if v is None else (f"{v:.3g}" if isinstance(v, float) else str(v)) for v in values)]
+            for label, values in per_seed_rows(runs, wrong_pb_states_deg)]
+    return markdown_table(["per seed", *(f"seed {s}" for s in seeds)], rows) + "\n"

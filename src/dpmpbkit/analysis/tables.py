@@ -25,6 +25,14 @@ def unit_of(name: str) -> str:
     return ""
 
 
+def markdown_table(header: list, rows: list[list]) -> str:
+    """A Markdown table of ``header`` and ``rows`` (cells as ``str`` gives them): the study's one writer of
+    Markdown tables (notebooks, the report, the claims)."""
+    lines = ["| " + " | ".join(str(c) for c in header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
 def _format(value, digits: int) -> str:
     if isinstance(value, bool):
         return "yes" if value else "no"
@@ -58,10 +66,7 @@ class Table:
         return [[label] + [_format(cells.get(c), self.digits) for c in self.columns] for label, cells in self.rows]
 
     def _repr_markdown_(self) -> str:
-        lines = [f"**{self.title}**", ""] if self.title else []
-        lines += ["| " + " | ".join(self.header()) + " |", "|" + "---|" * len(self.header())]
-        lines += ["| " + " | ".join(row) + " |" for row in self.body()]
-        return "\n".join(lines)
+        return (f"**{self.title}**\n\n" if self.title else "") + markdown_table(self.header(), self.body())
 
     def __str__(self) -> str:
         grid = [self.header()] + self.body()

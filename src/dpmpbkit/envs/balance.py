@@ -6,7 +6,7 @@ mean ZMP there is z^ref), then is pushed (force, link, duration; at a seeded pha
 the first control period unless ``options["push_phase_s"]`` says otherwise) and the
 agent chooses theta_ref every control period for ``push.steps`` steps.
 
-* observation: s = (z, f, l), 26 values (ZMP m, 12 muscle tensions N, 12 muscle lengths m),
+* observation: s = (z, f, l), 26 values on both plants (ZMP m, then the state muscles' tensions N and lengths m: 12 each),
   in honest bounds (:func:`state_bounds`: what the sensors can read); with
   ``normalize_obs=True`` mapped linearly from those bounds to [-1, 1];
 * action: one value in [-1, 1] (the convention of Gymnasium and stable-baselines3), mapped

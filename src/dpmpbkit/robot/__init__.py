@@ -1,6 +1,7 @@
-"""Floor 2, the simulated musculoskeletal humanoid: its MJCF, body states, the state layout
-and :class:`Humanoid` (low-level muscle control, sensors, pushes, falls). Imports only
-config."""
+"""Floor 2, the robots the study drives, behind one plant protocol (:mod:`.plant`: ``PlantKind``,
+``Plant``): our simulated musculoskeletal humanoid (its MJCF, body states, the state layout and
+:class:`Humanoid`: low-level muscle control, sensors, pushes, falls) and MyoSuite's MyoLeg on its
+ankle muscles (:mod:`.myoleg`, E11). Imports only config."""
 
 from .body_state import (BodyState, check_body_state, drawn_body_states, nearest_state_index, shoe_body_state, shoe_state_name, shoe_state_names, sim_body_states)
 from .humanoid import Humanoid, RobotFellError

@@ -1,4 +1,4 @@
-"""Floor 6, one module per experiment stage of the pipeline (E1 ... E8).
+"""Floor 6, one module per experiment stage of the pipeline (E1 ... E11, on our humanoid and on MyoLeg).
 
 Each module has ``run(<the config sections it reads>, <input paths>) -> result``,
 ``figures(result) -> {name: figure}`` and ``save(result, <output paths>)``; its notebook

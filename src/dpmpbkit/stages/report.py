@@ -12,6 +12,7 @@ from pathlib import Path
 from ..analysis.claims import evaluate_claims, read_metric_files, render_markdown
 from ..analysis.metrics import exceeds_two_se, mean_and_se
 from ..analysis.report import Metrics, render
+from ..analysis.tables import markdown_table
 from ..io import write_text
 
 ABLATIONS_DIR = "ablations"  # under the metrics folder: <name>/<variant>/seed-<n>/*.json and manifest.json
@@ -20,12 +21,6 @@ ABLATIONS_DIR = "ablations"  # under the metrics folder: <name>/<variant>/seed-<
 @dataclass
 class ReportResult:
     text: str  # the rendered Markdown
-
-
-def _table(header: list[str], rows: list[list]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
-    return "\n".join(lines)
 
 
 def _g(value, digits: int = 3) -> str:
@@ -48,8 +43,8 @@ def designs_table(metrics_dir: Path, designs: dict) -> str:
         s = summary[name]
         rows.append([label, _g(s.get("mean_ratio", 1.0)), _g(s.get("worst_ratio", 1.0)),
                      s.get("states_better_than_none", "–"), s.get("states_worse_than_none", "–"), s["falls"]])
-    return _table(["controller", "mean E_z / E_z(None)", "worst", "states clearly better", "clearly worse", "falls"],
-                  rows)
+    return markdown_table(["controller", "mean E_z / E_z(None)", "worst", "states clearly better", "clearly worse",
+                           "falls"], rows)
 
 
 def body_changes_table(metrics_dir: Path) -> str:
@@ -63,8 +58,8 @@ def body_changes_table(metrics_dir: Path) -> str:
             continue
         change = "–" if name == "nominal" else f"{m['E_z_change']:+.3f} ({m['E_z_change'] / m['E_z_change_se']:+.1f} SE)"
         rows.append([name, f"{m['E_z']:.3f}", change, m["falls"], f"{m['standing_cop_forward_m'] * 100:.1f}"])
-    return _table(["body change", "E_z, None [m]", "change from nominal", "falls", "standing CoP ahead of the ankle [cm]"],
-                  rows)
+    return markdown_table(["body change", "E_z, None [m]", "change from nominal", "falls",
+                           "standing CoP ahead of the ankle [cm]"], rows)
 
 
 def body_changes_largest(metrics_dir: Path, n: int = 3) -> str:
@@ -89,8 +84,8 @@ def train_step_table(metrics_dir: Path) -> str:
             rows.append([name.replace("_", " "), trainer, forward, f"{m['backward_ms']:.2f}", f"{m['adamw_ms']:.2f}",
                          f"{m['step_ms']:.2f}", f"{m['gflops']:.1f}",
                          f"{by['speedup']:.2f} x" if trainer == "compiled" else ""])
-    return (_table(["training run", "trainer", "forward [ms]", "backward [ms]", "AdamW [ms]", "one step [ms]",
-                    "GFLOP/s", "speed-up"], rows)
+    return (markdown_table(["training run", "trainer", "forward [ms]", "backward [ms]", "AdamW [ms]", "one step [ms]",
+                            "GFLOP/s", "speed-up"], rows)
             + f"\n\nBatch {step['batch']} windows of {step['sequence_length']} steps, "
             f"{step['forward_macs_per_sample_step'] / 1e3:.0f} k multiply-adds per sample and step forward; "
             f"one thread of {cpu_of(step)}; the two trainers in alternate blocks of the same batches.")
@@ -119,8 +114,8 @@ def bench_table(metrics_dir: Path) -> str:
             rows.append([f"{1e3 / r['period_ms']:.3g} Hz, {what}", _g(h["control_ms_median"]), _g(h["control_ms_p90"]),
                          _g(h["reference_ms_median"]), _g(h["speedup"]), update,
                          _g(r["period_ms"]), "yes" if h["fits"] else "**no**"])
-    return (_table(["setting", "control step median [ms]", "p90 [ms]", "paper-style reference [ms]", "speed-up",
-                    "online update [ms]", "period [ms]", "step p90 (+ update) within half the period"], rows)
+    return (markdown_table(["setting", "control step median [ms]", "p90 [ms]", "paper-style reference [ms]", "speed-up",
+                            "online update [ms]", "period [ms]", "step p90 (+ update) within half the period"], rows)
             + f"\n\nCPU: {cpu_of(b)}; one thread.")
 
 
@@ -140,7 +135,7 @@ def stage_times_table(metrics_dir: Path) -> str:
         return NOT_RECORDED
     stages = sorted(t["stages_s"].items(), key=lambda kv: -kv[1])
     rows = [[f"`{name}`", f"{seconds:.0f}"] for name, seconds in stages]
-    return (_table(["stage", "wall time [s]"], rows)
+    return (markdown_table(["stage", "wall time [s]"], rows)
             + f"\n\nAll {len(stages)} stages, {t['jobs']} at a time: {t['wall_s'] / 60:.1f} min of wall time, "
               f"{sum(t['stages_s'].values()) / 60:.1f} min of stage time; CPU: {cpu_of(t)}.")
 
@@ -163,7 +158,7 @@ def stage_budget_table(metrics_dir: Path) -> str:
     rows = [[what, len(names), f"{sum(core_s[n] for n in names) / 60:.1f}",
              f"{sum(core_s[n] for n in names) / 60 / t['jobs']:.1f}"] for what, names in groups]
     pooled = ", ".join(f"`{n}` {c}" for n, c in sorted(cores.items())) or "none recorded"
-    return (_table(["stages", "n", "core time [min]", f"at least, on {t['jobs']} cores [min of wall]"], rows)
+    return (markdown_table(["stages", "n", "core time [min]", f"at least, on {t['jobs']} cores [min of wall]"], rows)
             + f"\n\nWorker pools counted at their cores: {pooled}. The recorded run took "
               f"{t['wall_s'] / 60:.1f} min of wall time.")
 
@@ -206,7 +201,7 @@ def ablations_table(metrics_dir: Path) -> str:
                     cells.append(_g(mean))
             rows.append(cells)
         parts.append(f"**{manifest_path.parent.name}** (`{manifest['command']}`)\n\n"
-                     + _table(["variant", "n", *manifest["report"]], rows) + "\n\n" + _gaps(manifest, stats))
+                     + markdown_table(["variant", "n", *manifest["report"]], rows) + "\n\n" + _gaps(manifest, stats))
     return "\n\n".join(parts)
 
 

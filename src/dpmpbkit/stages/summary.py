@@ -7,7 +7,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..analysis.claims import METRIC_FILES, ClaimRow, evaluate_claims, read_metric_files  # noqa: F401 (re-exported)
+from ..analysis.claims import ClaimRow, evaluate_claims, read_metric_files  # noqa: F401 (re-exported)
+from ..names import metric_file
 from ..io import write_json
 
 E5_CONTROLLERS = ("none", "pd_tuned", "proposed")  # E5's E_z of the baselines and the paper's model
@@ -37,10 +38,10 @@ def run(metrics_dir: str | Path, methods, wrong_pb_states_deg, designs) -> Summa
                                             for run in ("none", "pd_tuned", "dpmpb")}
                                      for rate, ez in e10["E_z_integral_ms"].items()}},
     }
-    if "myoleg_control" in m:  # E11: E1-E9 on MyoLeg
-        summary["E11"] = {"E5_E_z_m": {k: m["myoleg_control"][k]["E_z"] for k in E5_CONTROLLERS}}
-    if "myoleg_generalisation" in m:
-        e11 = m["myoleg_generalisation"]["summary"]
+    if metric_file("control", "myoleg") in m:  # E11: E1-E9 on MyoLeg
+        summary["E11"] = {"E5_E_z_m": {k: m[metric_file("control", "myoleg")][k]["E_z"] for k in E5_CONTROLLERS}}
+    if metric_file("generalisation", "myoleg") in m:
+        e11 = m[metric_file("generalisation", "myoleg")]["summary"]
         summary["E11"]["E9_E_z_over_none"] = {k: e11[k]["mean_ratio"] for k in ("pd_tuned", "ours_online") if k in e11}
     claims = evaluate_claims([m], wrong_pb_states_deg)
     measured = [c for c in claims if c.seeds]
