@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..names import METRIC_FILES, cost_variant_run, metric_file, shoe_state_key, wrong_pb_run, wrong_pb_state
-from .metrics import clearly_below, sample_std
+from .metrics import clearly_below, exceeds_two_se, sample_std
 from .tables import markdown_table
 
 
@@ -210,8 +210,8 @@ def _myoleg_claims(runs: list[dict]) -> list[ClaimRow]:
         row.claim = MYOLEG + row.claim
     measured = [r["generalisation"]["summary"] for r in myoleg if "generalisation" in r]
     per_seed = [(s["ours_online"], s["pd_tuned"]) for s in measured if "ours_online" in s]
-    held = sum(int(m["mean_ratio_minus_pd"] < 0 and m["mean_ratio_minus_pd_se"] is not None
-                   and -m["mean_ratio_minus_pd"] > 2 * m["mean_ratio_minus_pd_se"]
+    held = sum(int(m["mean_ratio_minus_pd_se"] is not None
+                   and exceeds_two_se(-m["mean_ratio_minus_pd"], m["mean_ratio_minus_pd_se"])
                    and m["states_worse_than_none"] == 0 and m["falls"] == 0) for m, _ in per_seed)
     ours = ("not measured" if not per_seed else
             f"mean E_z/E_z(None): DPMPB {_ms([m['mean_ratio'] for m, _ in per_seed])}, tuned PD "
