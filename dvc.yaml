@@ -599,6 +599,7 @@ stages:
       - src/dpmpbkit/analysis/claims.py
       - src/dpmpbkit/analysis/metrics.py
       - src/dpmpbkit/analysis/report.py
+      - src/dpmpbkit/analysis/tables.py
       - src/dpmpbkit/config
       - src/dpmpbkit/data.py
       - src/dpmpbkit/io.py
