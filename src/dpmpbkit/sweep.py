@@ -217,6 +217,19 @@ def write_seed(folder: Path, metrics: dict[str, str]) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
+def _metric_outputs(defined: dict) -> set[str]:
+    """The metric files dvc.yaml's stages write, as report references name them ("generalisation" for
+    metrics/generalisation.json); a foreach stage's ``${item}`` paths are left out."""
+    found = set()
+    for stage in defined.values():
+        body = stage.get("do", stage)
+        for entry in [*body.get("outs", []), *body.get("metrics", [])]:
+            path = next(iter(entry)) if isinstance(entry, dict) else entry
+            if path.startswith("metrics/") and path.endswith(".json") and "${" not in path:
+                found.add(path[len("metrics/"):-len(".json")])
+    return found
+
+
 def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | None = None,
           report: list[str] | None = None, executor: str = "local", jobs: int = 2, address: str | None = None,
           root: str | Path = ".", progress: Callable[[str], None] = print,
@@ -245,11 +258,12 @@ def sweep(name: str, settings: list[str], seeds: list[int], stages: list[str] | 
             set_param(json.loads(json.dumps(base)), key, value)  # an unknown key stops here
     from .analysis.report import Metrics, ReportError
 
-    for ref in report or []:  # each names a metrics file of the pipeline (its values are checked per task)
+    written = _metric_outputs(defined)
+    for ref in report or []:  # each names a metrics file a stage writes (its values are checked per task)
         first = [p for p in ref.split("/") if p]
-        if not any((root / "metrics" / ("/".join(first[:i]) + ".json")).is_file() for i in range(1, len(first))):
-            raise ValueError(f"--report {ref}: names no metrics file of the pipeline (metrics/<file>.json, then its "
-                             "keys, e.g. generalisation/summary/ours_online/mean_ratio)")
+        if not any("/".join(first[:i]) in written for i in range(1, len(first))):
+            raise ValueError(f"--report {ref}: names no metrics file of the pipeline (metrics/<file>.json a stage "
+                             "of dvc.yaml writes, then its keys, e.g. generalisation/summary/ours_online/mean_ratio)")
     tasks = tasks_of(parsed, seeds)
     files = project_files(root)
     out_dir = Path(ablations_dir or root / ABLATIONS) / name

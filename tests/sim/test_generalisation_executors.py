@@ -37,7 +37,7 @@ def model_dir(tmp_path_factory):
         pb = np.array([[0.1, -0.2], [-0.3, 0.2], [0.2, 0.3]])
         TrainedModel(model, run, "proposed", True, pb, states, 0, PARAMS.train, {}, ROBOT_NAME,
                      PARAMS.robot.control_period_s, STATE_LABELS).save(folder / f"{run}.pt")
-    (folder / "control_setup.json").write_text(json.dumps({"pd_tuned": {"kp": 0.5, "kd": 0.02}}))
+    (folder / "control_setup.json").write_text(json.dumps({"robot": "humanoid", "pd_tuned": {"kp": 0.5, "kd": 0.02}}))
     return folder
 
 

@@ -39,7 +39,7 @@ def test_metrics_equal_a_plain_recomputation_from_the_saved_file(record, tmp_pat
     steps = [np.linalg.norm(s[i, t, 2:14] - s[i, t - 1, 2:14]) for i in range(s.shape[0]) for t in range(1, s.shape[1])]
     m = push_metrics(PushRecord.load(tmp_path / "r.npz"), TENSION)
     assert m["E_z"] == pytest.approx(np.mean(e_z), rel=1e-12)
-    assert m["E_z_std"] == pytest.approx(np.std(e_z), rel=1e-12)
+    assert m["E_z_std"] == pytest.approx(np.std(e_z, ddof=1), rel=1e-12)  # the sample standard deviation
     assert m["E_f"] == pytest.approx(np.sqrt(np.mean(np.square(steps))), rel=1e-12)
     assert m["falls"] == 0
 

@@ -80,7 +80,7 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
             continue
         x = np.array([p[0] for p in pts])
         y = np.array([p[1]["E_z_integral_ms"] for p in pts])
-        e = np.array([p[1]["E_z_integral_ms_std"] for p in pts])
+        e = np.nan_to_num([p[1]["E_z_integral_ms_std"] for p in pts])  # one trial: no spread, no bar
         # log axis: a fall's E_z is 10-20 x the others'; the lower bar stops short of zero
         ax.errorbar(x, y, yerr=(np.minimum(e, 0.9 * y), e), color=colors[run], marker="o", ms=4, capsize=3,
                     label=labels[run])
@@ -89,7 +89,8 @@ def plot_control_rate(rates: dict[str, dict], traces: dict[str, dict[str, np.nda
                        if run in rates[n]["runs"] and rates[n]["runs"][run]["falls"]], "x", color=colors[run], ms=9)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    values = [r["E_z_integral_ms"] + r["E_z_integral_ms_std"] for n in names for r in rates[n]["runs"].values()]
+    values = [r["E_z_integral_ms"] + np.nan_to_num(r["E_z_integral_ms_std"]) for n in names
+              for r in rates[n]["runs"].values()]
     ax.set_ylim(min(r["E_z_integral_ms"] for n in names for r in rates[n]["runs"].values()) / 1.3,
                 max(values) * 2.6)  # room above the highest point and its bar for the legend
     lo, hi = ax.get_ylim()  # plain numbers (0.05, not 5 x 10^-2) at 1-2-5 steps inside the data's range
