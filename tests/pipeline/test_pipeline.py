@@ -18,28 +18,29 @@ pytestmark = pytest.mark.slow
 
 SMALL = {
     "robot": {"settle_s": 0.5},
-    "collect": {"steps_per_state": 12, "spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 5.0]},
+    # 24 steps: enough for E1's command-step windows; two trials: a spread (every NaN stops the report)
+    "collect": {"steps_per_state": 24, "spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 5.0]},
     "train": {"epochs": 2, "sequence_length": 4, "window_stride": 2, "holdout_block": 4},
     "online": {"n_thre": 3, "n_max": 3, "n_batch": 3, "online_steps": 2},
     "control": {"n_step": 3, "n_epoch": 1, "n_batch": 2},
-    "push": {"trials": 1, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0], "pd_tuning_kd": [0.0],
+    "push": {"trials": 2, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0], "pd_tuning_kd": [0.0],
              "pd_tuning_trials": 1},
     "drawn_states": {"n_states": 3},  # more body states than PB dimensions: the prior on online p (ours)
     "train_runs": {run: {"data": "drawn", "method": "proposed", "learn_pb": True, "open_loop_steps": 2}
                    for run in ("ours", "ours_member1", "ours_member2")},  # an ensemble member is the same training
-    "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 2.5], "trials": 1, "standing_steps": 4,
+    "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 2.5], "trials": 2, "standing_steps": 4,
                        "online_repeats": 2, "workers": 2,
                        # two epochs leave the p_k close together (a large Sigma^-1): a weaker prior, still on
                        "online_pb_prior": {"ours": 1e-4}, "control_epochs": {"ours": 2}},
     "render": {"width_px": 96, "height_px": 72, "fps": 5.0},
-    "control_rate": {"train_epochs": [1, 1, None, None], "trials": 1, "long_horizon_steps": [3, 4, None, None],
+    "control_rate": {"train_epochs": [1, 1, None, None], "trials": 2, "long_horizon_steps": [3, 4, None, None],
                      "online_repeats": 1, "online_buffer_steps": [3, 9, None, None]},
     "myoleg": {"settle": {"hold_s": 0.2, "damped_s": 0.5, "free_s": 0.2, "ankle_damping_nms_per_rad": 300.0}},
-    "myoleg_study": {"collect": {"steps_per_state": 12, "spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 1.0]},
-                     "push": {"trials": 1, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0],
+    "myoleg_study": {"collect": {"steps_per_state": 24, "spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 1.0]},
+                     "push": {"trials": 2, "steps": 3, "standing_steps": 1, "pd_tuning_kp": [0.0],
                               "pd_tuning_kd": [0.0], "pd_tuning_trials": 1},
                      "train_epochs": 2, "drawn_states": {"n_states": 3},
-                     "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 0.5], "trials": 1,
+                     "generalisation": {"spine_pitch_deg": [0.0], "ankle_offset_deg": [0.0, 0.5], "trials": 2,
                                         "standing_steps": 4, "online_repeats": 2, "workers": 2,
                                         # MyoLeg's two-epoch p_k lie closer still: a weaker prior yet
                                         "online_pb_prior": {"ours": 1e-6}, "control_epochs": {"ours": 2}},
@@ -321,7 +322,7 @@ def test_a_bad_param_stops_make_repro_before_any_stage_with_every_output_in_plac
 
 def test_a_failed_stage_gets_its_previous_outputs_back(pipeline):
     """A stage that fails after DVC removed its outputs (its notebook raises) leaves them as
-    they were: cached ones from DVC's cache, git-tracked metrics from git."""
+    they were in the work tree before it ran (not as committed: see tests/faults/test_second_round.py)."""
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
     git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
     subprocess.run(git + ["add", "-f", "metrics", "figures"], cwd=pipeline, check=True)
@@ -339,7 +340,7 @@ def test_a_failed_stage_gets_its_previous_outputs_back(pipeline):
     finally:
         notebook.write_text(good)
     assert run.returncode == 1 and "FAILED summary" in run.stdout, run.stdout[-3000:]
-    assert "put back the previous outputs of summary" in run.stdout, run.stdout[-3000:]
+    assert "put back the outputs summary had before it ran" in run.stdout, run.stdout[-3000:]
     assert _outputs_digest(pipeline) == before
     status = subprocess.run([sys.executable, "-m", "dvc", "status", "summary"], cwd=pipeline, capture_output=True,
                             text=True, env=env)
