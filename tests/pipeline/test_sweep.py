@@ -20,7 +20,7 @@ from test_pipeline import small_params
 pytestmark = pytest.mark.slow
 
 # E1's three collections and their summary (metrics/collect.json): the cheapest stages that write a metric file
-SWEEP = ["-S", "collect.steps_per_state=10,12", "--seeds", "0", "1", "--stages", "collect_summary",
+SWEEP = ["-S", "collect.steps_per_state=10,24", "--seeds", "0", "1", "--stages", "collect_summary",
          "--report", "collect/random/falls", "--jobs", "2"]
 
 
@@ -74,13 +74,13 @@ def test_ray_gives_the_local_executors_files_byte_for_byte(local_and_ray):
     local, ray = local_and_ray
     assert files_of(local) == files_of(ray)
     assert sorted(files_of(local)) == [f"collect.steps_per_state={n}/seed-{s}/collect.json"
-                                       for n in (10, 12) for s in (0, 1)]
-    a, b = (json.loads((local / f"collect.steps_per_state={n}/seed-0/collect.json").read_text()) for n in (10, 12))
+                                       for n in (10, 24) for s in (0, 1)]
+    a, b = (json.loads((local / f"collect.steps_per_state={n}/seed-0/collect.json").read_text()) for n in (10, 24))
     assert a != b  # each variant ran with its own params
     manifest = json.loads((local / "manifest.json").read_text())
-    assert manifest["variants"] == {"collect.steps_per_state=10": [0, 1], "collect.steps_per_state=12": [0, 1]}
+    assert manifest["variants"] == {"collect.steps_per_state=10": [0, 1], "collect.steps_per_state=24": [0, 1]}
     assert manifest["report"] == ["collect/random/falls"] and manifest["command"].startswith(
-        "python -m dpmpbkit sweep on_local -S collect.steps_per_state=10,12 --seeds 0 1")
+        "python -m dpmpbkit sweep on_local -S collect.steps_per_state=10,24 --seeds 0 1")
 
 
 def test_a_sweep_whose_code_and_params_did_not_change_runs_nothing(project, local_and_ray):
@@ -106,14 +106,14 @@ def test_each_working_copy_runs_its_own_code(local_and_ray):
 
 
 def test_a_failing_variant_is_named_and_the_others_are_kept(project):
-    out = sweep(project, "with_a_bad_one", "-S", "collect.steps_per_state=12,-3", "--seeds", "0",
+    out = sweep(project, "with_a_bad_one", "-S", "collect.steps_per_state=24,-3", "--seeds", "0",
                 "--stages", "collect_summary")
     assert out.returncode == 1, out.stderr
     assert "FAILED collect.steps_per_state=-3/seed-0" in out.stdout and "steps_per_state" in out.stdout
     assert "collect.steps_per_state=-3/seed-0" in out.stderr.splitlines()[-1]
     folder = project / "metrics/ablations/with_a_bad_one"
-    assert sorted(files_of(folder)) == ["collect.steps_per_state=12/seed-0/collect.json"]
-    assert json.loads((folder / "manifest.json").read_text())["variants"] == {"collect.steps_per_state=12": [0]}
+    assert sorted(files_of(folder)) == ["collect.steps_per_state=24/seed-0/collect.json"]
+    assert json.loads((folder / "manifest.json").read_text())["variants"] == {"collect.steps_per_state=24": [0]}
 
 
 @pytest.mark.parametrize("args, message", [
@@ -145,7 +145,7 @@ def test_a_worker_lost_mid_sweep_is_retried_or_named_and_the_others_are_kept(pro
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}",
                PYTHONPATH=str(project / "src"))
     run = subprocess.Popen([sys.executable, "-m", "dpmpbkit", "sweep", "lost_worker", "-S",
-                            "collect.steps_per_state=10,12", "--seeds", "0", "--stages", "collect_summary",
+                            "collect.steps_per_state=10,24", "--seeds", "0", "--stages", "collect_summary",
                             "--executor", "ray", "--jobs", "2", "--no-run-cache"],  # mid-run when killed
                            cwd=project, env=env, stdout=subprocess.PIPE,
                            stderr=subprocess.PIPE, text=True)
@@ -164,7 +164,7 @@ def test_a_worker_lost_mid_sweep_is_retried_or_named_and_the_others_are_kept(pro
     manifest = json.loads((folder / "manifest.json").read_text())
     kept = {f"{v}/seed-{s}" for v, seeds in manifest["variants"].items() for s in seeds}
     if run.returncode == 0:  # the lost task was tried again, and both are in place
-        assert kept == {"collect.steps_per_state=10/seed-0", "collect.steps_per_state=12/seed-0"}
+        assert kept == {"collect.steps_per_state=10/seed-0", "collect.steps_per_state=24/seed-0"}
     else:  # or it is named as failed, with the other one's files in place
         assert run.returncode == 1 and "FAILED " in out and len(kept) == 1, out[-3000:] + err[-3000:]
     for name in kept:
@@ -180,6 +180,6 @@ def test_claims_over_seeds_run_as_a_sweep_on_ray(project, local_and_ray):
                          timeout=900)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     kept = json.loads((project / "metrics/seeds/seed-1/collect.json").read_text())
-    local, _ = local_and_ray  # params.yaml's own value (12): the same run as that variant's
-    assert kept == json.loads((local / "collect.steps_per_state=12/seed-1/collect.json").read_text())
+    local, _ = local_and_ray  # params.yaml's own value (24): the same run as that variant's
+    assert kept == json.loads((local / "collect.steps_per_state=24/seed-1/collect.json").read_text())
     assert (project / "metrics/claims.md").exists()
