@@ -22,9 +22,9 @@ def host_env() -> dict[str, str]:
     """The environment that lets every library pick its code by this host (the pin's opposite)."""
     import llvmlite.binding as ll
 
-    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES")}
-    return {**env, "NUMBA_CPU_NAME": ll.get_host_cpu_name(), "NUMBA_CPU_FEATURES": ll.get_host_cpu_features().flatten(),
-            "ATEN_CPU_CAPABILITY": "avx512" if "avx512f" in ll.get_host_cpu_features().flatten() else "avx2",
+    features = ll.get_host_cpu_features().flatten()
+    return {**os.environ, "NUMBA_CPU_NAME": ll.get_host_cpu_name(), "NUMBA_CPU_FEATURES": features,
+            "ATEN_CPU_CAPABILITY": "avx512" if "+avx512f" in features else "avx2",
             "MKL_CBWR": "AUTO", "ONEDNN_MAX_CPU_ISA": "ALL", "NPY_DISABLE_CPU_FEATURES": ""}
 
 

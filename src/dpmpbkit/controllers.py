@@ -28,6 +28,7 @@ Typical use::
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,14 +36,13 @@ from typing import Callable
 
 import numpy as np
 
-from .config import (CollectParams, ControlParams, GeneralisationParams, OnlineParams, Params, RobotParams, ShoeParams,
-                     design_settings)
+from .config import CollectParams, ControlParams, GeneralisationParams, OnlineParams, Params, design_settings
 from .control import (GradientBalanceController, HoldController, PDController, PulseCheck, ValidityGate,
                       balance_controller_factory)
 from .io import read_json
 from .loops import online_end_points
 from .model import TrainedModel, trained_online_adapter
-from .robot import STATE_LAYOUT, BodyState, PlantKind, humanoid_kind, nearest_state_index
+from .robot import ROBOT_NAME, STATE_LAYOUT, BodyState, PlantKind, humanoid_kind, nearest_state_index
 from .seeding import stream_seed
 
 BASELINES = ("none", "pd_tuned")
@@ -56,8 +56,6 @@ def names(params: Params) -> list[str]:
 def tuned_pd_gains(control_setup_path: str | Path, robot: str) -> tuple[float, float]:
     """E5's tuned PD on ``robot`` (a plant kind's name), (K_P, K_D), as E5 wrote it (``PDController``'s
     sign convention); a file of another robot, or gains that are not finite numbers, are refused."""
-    import math
-
     path = Path(control_setup_path)
     if not path.exists():
         raise FileNotFoundError(f"{path} does not exist; run the push stage first (dvc repro push)")
@@ -199,7 +197,7 @@ def load(name: str, params: Params, model_dir: str | Path = "data/models",
     drives (default: our humanoid of ``params``)."""
     g = params.generalisation
     plant = humanoid_kind(params.robot, params.shoes) if plant is None else plant
-    if isinstance(params, Params) and plant.name != humanoid_kind(params.robot, params.shoes).name:
+    if isinstance(params, Params) and plant.name != ROBOT_NAME:  # Params's own sections are our humanoid's
         raise ValueError(f"controllers.load: the plant {plant.name!r} needs its own sections of params.yaml (its "
                          "collect, push, generalisation: dpmpbkit.study.study_of), not the humanoid's params")
     known = names(params)

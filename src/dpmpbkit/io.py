@@ -23,6 +23,12 @@ class WriteFailed(RuntimeError):
     the file, and nothing of it was left behind."""
 
 
+def _write_failed(path, exc: Exception) -> WriteFailed:
+    """The one-line error of a write to ``path`` that failed with ``exc``."""
+    reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else "the write failed"
+    return WriteFailed(f"cannot write {path}: {reason} (nothing was written; is the disk full?)")
+
+
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 
@@ -36,9 +42,8 @@ def _write_atomically(path: str | Path, write, binary: bool = False) -> None:
         try:
             with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": "", "encoding": "utf-8"})) as fh:
                 write(fh)
-        except (OSError, RuntimeError) as exc:  # torch reports a full disk as a RuntimeError of its zip writer
-            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc).strip().splitlines()[0]
-            raise WriteFailed(f"cannot write {path}: {reason} (nothing was written; is the disk full?)") from None
+        except OSError as exc:  # a full disk, a file-size limit: the writers of JSON, arrays and figures raise OSError
+            raise _write_failed(path, exc) from None
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes it private; give it the mode a plain open() would
         os.replace(tmp, path)
     finally:
@@ -165,8 +170,7 @@ def write_torch(path: str | Path, obj) -> None:
         try:
             torch.save(obj, tmp)
         except (OSError, RuntimeError) as exc:  # a full disk: torch's zip writer raises a RuntimeError
-            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else "the write failed"
-            raise WriteFailed(f"cannot write {path}: {reason} (nothing was written; is the disk full?)") from None
+            raise _write_failed(path, exc) from None
         os.replace(tmp, path)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
